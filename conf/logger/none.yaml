@@ -1,0 +1,2 @@
+# JSONL in the run folder only.
+wandb: false

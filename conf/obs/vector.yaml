@@ -1,0 +1,2 @@
+# The env's own vector observation (e.g. Pendulum); networks: MLP 400-300.
+kind: vector

@@ -1,0 +1,186 @@
+"""DDPG (Lillicrap et al., 2016), as the Duckietown baseline runs it.
+
+One update serves DDPG and TD3 (td3.py): TD3 is this agent with twin critics
+(`num_q = 2`), target policy smoothing (`policy_noise`, `noise_clip`) and a
+delayed actor (`policy_delay`). Networks work in normalised actions, [-1, 1];
+`act` scales to the env's bounds and `update` scales stored actions back.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Iterable
+from contextlib import AbstractContextManager
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from driving.agents.networks import build_networks
+
+
+class Batch(Protocol):
+    """What `update` reads; `driving.replay.Batch` is one."""
+
+    obs: np.ndarray
+    action: np.ndarray
+    reward: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
+
+
+def _float_state(modules: Iterable[nn.Module]) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    """Parameters and float buffers (BatchNorm statistics) that Polyak averaging moves,
+    and integer buffers (BatchNorm's batch counters) that it copies."""
+    floats, ints = [], []
+    for module in modules:
+        floats += list(module.parameters())
+        for buf in module.buffers():
+            (floats if buf.is_floating_point() else ints).append(buf)
+    return floats, ints
+
+
+class DDPGAgent:
+    num_q = 1
+
+    def __init__(self, obs_shape: tuple[int, ...], obs_kind: str, action_low: list[float],
+                 action_high: list[float], device: str = "cpu", actor_lr: float = 1e-4,
+                 critic_lr: float = 1e-3, tau: float = 0.005, discount: float = 0.99,
+                 exploration_noise: float = 0.1, policy_noise: float = 0.0,
+                 noise_clip: float = 0.5, policy_delay: int = 1, batch_size: int = 64,
+                 shared_encoder: bool = False, dropout: float = 0.0,
+                 modified_critic: bool = False, action_hidden: int = 64, bf16: bool = False,
+                 channels_last: bool = False):
+        self.device = torch.device(device)
+        self.obs_shape = tuple(obs_shape)
+        self.tau, self.discount = tau, discount
+        self.exploration_noise = exploration_noise
+        self.policy_noise, self.noise_clip, self.policy_delay = policy_noise, noise_clip, policy_delay
+        self.batch_size = batch_size
+        self.shared_encoder = shared_encoder
+        self.bf16 = bf16
+        low = np.asarray(action_low, dtype=np.float32)
+        high = np.asarray(action_high, dtype=np.float32)
+        if low.shape != high.shape or low.ndim != 1 or not np.all(high > low):
+            raise ValueError(f"action bounds must be 1-D with high > low, got {low} and {high}")
+        self.action_low, self.action_high = low, high
+        self._action_scale = torch.as_tensor((high - low) / 2, device=self.device)
+        self._action_mid = torch.as_tensor((high + low) / 2, device=self.device)
+
+        encoder, actor, critic = build_networks(
+            obs_kind, obs_shape, len(low), self.num_q, shared_encoder=shared_encoder,
+            dropout=dropout, modified_critic=modified_critic, action_hidden=action_hidden,
+            channels_last=channels_last)
+        self.encoder, self.actor, self.critic = (m.to(self.device) for m in (encoder, actor, critic))
+        self.encoder_target, self.actor_target, self.critic_target = (
+            copy.deepcopy(m).eval().requires_grad_(False)
+            for m in (self.encoder, self.actor, self.critic))
+        # The critic trains the shared encoder; the actor only reads its features.
+        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=actor_lr, fused=True)
+        self.critic_opt = torch.optim.Adam(
+            [*self.encoder.parameters(), *self.critic.parameters()], lr=critic_lr, fused=True)
+        online = (self.encoder, self.actor, self.critic)
+        target = (self.encoder_target, self.actor_target, self.critic_target)
+        self._online_floats, self._online_ints = _float_state(online)
+        self._target_floats, self._target_ints = _float_state(target)
+        self.num_updates = 0
+        self._training = True
+
+    # -- acting ---------------------------------------------------------------------------
+    def _autocast(self) -> AbstractContextManager:
+        return torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16)
+
+    def _train_mode(self, training: bool) -> None:
+        if training != self._training:
+            for module in (self.encoder, self.actor, self.critic):
+                module.train(training)
+            self._training = training
+
+    @torch.inference_mode()
+    def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
+        """Action in the env's bounds for one observation (or a batch of them)."""
+        self._train_mode(False)
+        single = obs.ndim == len(self.obs_shape)
+        obs_t = torch.as_tensor(obs, device=self.device)
+        if single:
+            obs_t = obs_t.unsqueeze(0)
+        with self._autocast():
+            action = self.actor(self.encoder(obs_t)).float()
+        if explore and self.exploration_noise > 0:
+            action = (action + self.exploration_noise * torch.randn_like(action)).clamp_(-1, 1)
+        action = (action * self._action_scale + self._action_mid).cpu().numpy()
+        return action[0] if single else action
+
+    # -- learning -------------------------------------------------------------------------
+    def update(self, batch: Batch) -> dict[str, float]:
+        self._train_mode(True)
+        obs = torch.as_tensor(batch.obs, device=self.device)
+        next_obs = torch.as_tensor(batch.next_obs, device=self.device)
+        action = (torch.as_tensor(batch.action, device=self.device) - self._action_mid) / self._action_scale
+        reward = torch.as_tensor(batch.reward, device=self.device, dtype=torch.float32).view(-1, 1)
+        # Bootstrap through truncation (time limits), never through termination.
+        not_done = 1.0 - torch.as_tensor(batch.terminated, device=self.device,
+                                         dtype=torch.float32).view(-1, 1)
+
+        with torch.no_grad(), self._autocast():
+            next_features = self.encoder_target(next_obs)
+            next_action = self.actor_target(next_features)
+            if self.policy_noise > 0:
+                noise = (torch.randn_like(next_action) * self.policy_noise).clamp(
+                    -self.noise_clip, self.noise_clip)
+                next_action = (next_action + noise).clamp(-1, 1)
+            next_q = torch.stack(self.critic_target(next_features, next_action)).min(0).values
+            target_q = reward + self.discount * not_done * next_q.float()
+
+        with self._autocast():
+            features = self.encoder(obs)
+            qs = self.critic(features, action)
+        critic_loss = sum(F.mse_loss(q.float(), target_q) for q in qs)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+        self.num_updates += 1
+        metrics = {"critic_loss": critic_loss.detach(), "q": qs[0].detach().float().mean()}
+
+        if self.num_updates % self.policy_delay == 0:
+            # Shared: detached features. Separate: raw observations, and the critic's own
+            # encoder runs without grad (the actor's gradient does not need it).
+            actor_input = features.detach()
+            with self._autocast():
+                pi = self.actor(actor_input)
+                actor_loss = -self.critic.q1(actor_input, pi, detach_encoder=True).float().mean()
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            self.actor_opt.step()
+            self._soft_update()
+            metrics["actor_loss"] = actor_loss.detach()
+        # One host sync for all metrics.
+        return dict(zip(metrics, torch.stack(list(metrics.values())).tolist(), strict=True))
+
+    @torch.no_grad()
+    def _soft_update(self) -> None:
+        torch._foreach_lerp_(self._target_floats, self._online_floats, self.tau)
+        for target, online in zip(self._target_ints, self._online_ints, strict=True):
+            target.copy_(online)
+
+    # -- state ------------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "encoder": self.encoder.state_dict(),
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "encoder_target": self.encoder_target.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_opt": self.actor_opt.state_dict(),
+            "critic_opt": self.critic_opt.state_dict(),
+            "num_updates": self.num_updates,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        for name in ("encoder", "actor", "critic", "encoder_target", "actor_target",
+                     "critic_target", "actor_opt", "critic_opt"):
+            getattr(self, name).load_state_dict(state[name])
+        self.num_updates = int(state["num_updates"])

@@ -1,0 +1,238 @@
+"""Actor and critic networks: the paper's CNN (its Table 1), MLP heads, encoders.
+
+Two observation kinds, chosen from the observation space (`obs_kind`):
+- "pixels": HxWx3 uint8 frames -> `PaperCNN` -> the heads of gym-duckietown's
+  baseline (actor 4032 -> 512 -> a; critic 4032 -> 256, concat a, -> 128 -> 1).
+- "vector": flat float vectors (the paper's 480-dim encoded state) -> MLP heads
+  of 400 -> 300 for actor and critic.
+
+An encoder maps observations to a flat feature vector and says how long it is
+(`out_dim`). A head never assumes a size: the CNN's output size comes from a
+dummy forward pass, so any input size that the convolutions accept works.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+PIXEL_ACTOR_HIDDEN = (512,)
+PIXEL_CRITIC_STATE_HIDDEN = (256,)
+PIXEL_CRITIC_JOINT_HIDDEN = (128,)
+VECTOR_HIDDEN = (400, 300)
+
+
+def obs_kind(shape: Sequence[int], dtype: np.dtype) -> str:
+    """'pixels' for an HxWx3 uint8 image, 'vector' for a flat float vector."""
+    shape = tuple(shape)
+    if len(shape) == 3 and np.dtype(dtype) == np.uint8:
+        return "pixels"
+    if len(shape) == 1 and np.issubdtype(np.dtype(dtype), np.floating):
+        return "vector"
+    raise ValueError(
+        f"no network for observations of shape {shape} and dtype {np.dtype(dtype)}: "
+        "expected an HxWxC uint8 image or a 1-D float vector"
+    )
+
+
+def _activation(name: str) -> nn.Module:
+    if name == "relu":
+        return nn.ReLU()
+    if name == "leaky_relu":
+        return nn.LeakyReLU()
+    raise ValueError(f"unknown activation {name!r} (relu or leaky_relu)")
+
+
+def mlp(in_dim: int, hidden: Sequence[int], out_dim: int | None, activation: str) -> nn.Sequential:
+    """Linear layers with `activation` after each hidden one; no output activation."""
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(in_dim, width), _activation(activation)]
+        in_dim = width
+    if out_dim is not None:
+        layers.append(nn.Linear(in_dim, out_dim))
+    return nn.Sequential(*layers)
+
+
+class PaperCNN(nn.Module):
+    """The paper's Table 1: four 32-channel convolutions, each with BatchNorm.
+
+    Kernels 8, 4, 4, 4 with strides 2, 2, 2, 1 and no padding; LeakyReLU then
+    BatchNorm after each, in gym-duckietown's order. 120 x 160 frames flatten to
+    32 x 9 x 14 = 4032 features. Takes uint8 (B, H, W, C) and does the move to
+    channels first and the /255 itself, on whatever device it lives on.
+    """
+
+    def __init__(self, obs_shape: Sequence[int], channels: int = 32, channels_last: bool = False):
+        super().__init__()
+        height, width, in_channels = obs_shape
+        self.channels_last = channels_last
+        layers: list[nn.Module] = []
+        for kernel, stride in ((8, 2), (4, 2), (4, 2), (4, 1)):
+            layers += [
+                nn.Conv2d(in_channels, channels, kernel, stride=stride),
+                nn.LeakyReLU(),
+                nn.BatchNorm2d(channels),
+            ]
+            in_channels = channels
+        self.convs = nn.Sequential(*layers, nn.Flatten())
+        # Eval mode so that the dummy pass leaves the BatchNorm statistics alone.
+        self.convs.eval()
+        try:
+            with torch.no_grad():
+                self.out_dim = int(self.convs(torch.zeros(1, obs_shape[2], height, width)).shape[1])
+        except RuntimeError as err:
+            raise ValueError(
+                f"PaperCNN: a {height}x{width} input is too small for its convolutions "
+                "(it needs at least 50x50)"
+            ) from err
+        self.convs.train()
+        if channels_last:
+            self.to(memory_format=torch.channels_last)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        # A permuted NHWC tensor already has the channels_last layout: keep it so,
+        # or make it plain NCHW.
+        x = obs.permute(0, 3, 1, 2).float().div_(255.0)
+        if not self.channels_last:
+            x = x.contiguous()
+        return self.convs(x)
+
+
+class FlatEncoder(nn.Module):
+    """The encoder of vector observations: a float cast, no parameters."""
+
+    def __init__(self, obs_shape: Sequence[int]):
+        super().__init__()
+        self.out_dim = int(np.prod(obs_shape))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs.reshape(obs.shape[0], -1).float()
+
+
+class FeatureInput(nn.Module):
+    """Stands where an encoder would when the input is already features."""
+
+    def __init__(self, out_dim: int):
+        super().__init__()
+        self.out_dim = out_dim
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        return features
+
+
+def make_encoder(kind: str, obs_shape: Sequence[int], channels_last: bool = False) -> nn.Module:
+    if kind == "pixels":
+        return PaperCNN(obs_shape, channels_last=channels_last)
+    if kind == "vector":
+        return FlatEncoder(obs_shape)
+    raise ValueError(f"unknown observation kind {kind!r} (pixels or vector)")
+
+
+class Actor(nn.Module):
+    """encoder -> dropout -> MLP -> tanh, so actions come out in [-1, 1]."""
+
+    def __init__(self, encoder: nn.Module, action_dim: int, hidden: Sequence[int],
+                 dropout: float = 0.0, activation: str = "relu"):
+        super().__init__()
+        self.encoder = encoder
+        self.dropout = nn.Dropout(dropout) if dropout > 0 else nn.Identity()
+        self.head = mlp(encoder.out_dim, hidden, action_dim, activation)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(self.head(self.dropout(self.encoder(obs))))
+
+
+class QNetwork(nn.Module):
+    """Q(s, a): the state branch and (optionally) an action branch join, then an MLP.
+
+    gym-duckietown's baseline: features -> 256, concatenate the raw action,
+    -> 128 -> 1. The paper's modified critic adds a fully connected layer on the
+    action before it joins (`action_hidden`). With no state branch this is the
+    TD3 paper's MLP critic: concat(s, a) -> 400 -> 300 -> 1.
+    """
+
+    def __init__(self, encoder: nn.Module, action_dim: int, state_hidden: Sequence[int],
+                 joint_hidden: Sequence[int], action_hidden: Sequence[int] = (),
+                 dropout: float = 0.0, activation: str = "relu"):
+        super().__init__()
+        self.encoder = encoder
+        self.dropout = nn.Dropout(dropout) if dropout > 0 else nn.Identity()
+        self.state_net = mlp(encoder.out_dim, state_hidden, None, activation)
+        self.action_net = mlp(action_dim, action_hidden, None, activation)
+        joint_in = (state_hidden[-1] if state_hidden else encoder.out_dim) + (
+            action_hidden[-1] if action_hidden else action_dim
+        )
+        self.joint = mlp(joint_in, joint_hidden, 1, activation)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor,
+                detach_encoder: bool = False) -> torch.Tensor:
+        if detach_encoder:
+            with torch.no_grad():
+                features = self.encoder(obs)
+        else:
+            features = self.encoder(obs)
+        state = self.state_net(self.dropout(features))
+        return self.joint(torch.cat([state, self.action_net(action)], dim=-1))
+
+
+class Critic(nn.Module):
+    """`num_q` independent Q networks (1 for DDPG, 2 for TD3's twin critics)."""
+
+    def __init__(self, q_networks: Sequence[QNetwork]):
+        super().__init__()
+        self.qs = nn.ModuleList(q_networks)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor,
+                detach_encoder: bool = False) -> list[torch.Tensor]:
+        return [q(obs, action, detach_encoder) for q in self.qs]
+
+    def q1(self, obs: torch.Tensor, action: torch.Tensor,
+           detach_encoder: bool = False) -> torch.Tensor:
+        return self.qs[0](obs, action, detach_encoder)
+
+
+def build_networks(obs_kind: str, obs_shape: Sequence[int], action_dim: int, num_q: int,
+                   shared_encoder: bool = False, dropout: float = 0.0,
+                   modified_critic: bool = False, action_hidden: int = 64,
+                   channels_last: bool = False) -> tuple[nn.Module, Actor, Critic]:
+    """(encoder, actor, critic) for an observation kind.
+
+    Separate encoders (the paper's networks): the returned encoder passes
+    observations through unchanged and the actor and every Q network own a CNN.
+    Shared encoder: the returned encoder is the one CNN; the actor and the Q
+    networks read its features (the agent trains it through the critic and hands
+    the actor detached features).
+    Dropout sits between the CNN and the heads (pixels only: the paper's
+    encoded-state MLPs have none).
+    """
+    if obs_kind == "pixels":
+        actor_hidden, state_hidden, joint_hidden = (
+            PIXEL_ACTOR_HIDDEN, PIXEL_CRITIC_STATE_HIDDEN, PIXEL_CRITIC_JOINT_HIDDEN)
+        activation = "leaky_relu"
+    elif obs_kind == "vector":
+        actor_hidden, state_hidden, joint_hidden = VECTOR_HIDDEN, (), VECTOR_HIDDEN
+        activation, dropout = "relu", 0.0
+    else:
+        raise ValueError(f"unknown observation kind {obs_kind!r} (pixels or vector)")
+    action_layers = (action_hidden,) if modified_critic else ()
+
+    shared = make_encoder(obs_kind, obs_shape, channels_last) if shared_encoder else None
+
+    def head_encoder() -> nn.Module:
+        if shared is not None:
+            return FeatureInput(shared.out_dim)
+        return make_encoder(obs_kind, obs_shape, channels_last)
+
+    # Without a shared encoder, observations pass through to each network's own.
+    encoder = shared if shared is not None else nn.Identity()
+    actor = Actor(head_encoder(), action_dim, actor_hidden, dropout, activation)
+    critic = Critic([
+        QNetwork(head_encoder(), action_dim, state_hidden, joint_hidden, action_layers,
+                 dropout, activation)
+        for _ in range(num_q)
+    ])
+    return encoder, actor, critic

@@ -1,0 +1,68 @@
+"""Scripted experts: a PD controller on lane pose (the proof that the geometry works)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class LaneFollowingController:
+    """PD steering on (lane distance, heading error), constant forward speed.
+
+    Reads the env's privileged lane pose (it is an expert, not a policy from
+    pixels). Outputs actions for either action mode of LaneFollowingEnv.
+    """
+
+    speed: float = 0.35
+    """Forward wheel command (fraction of top speed)."""
+    k_dist: float = 30.0
+    """rad/s of yaw rate per metre of lateral error."""
+    k_angle: float = 6.0
+    """rad/s of yaw rate per radian of heading error."""
+    k_d: float = 0.0
+    """Derivative gain on the lateral error (rad/s per m/s)."""
+
+    def __post_init__(self) -> None:
+        self._prev_dist: float | None = None
+
+    def reset(self) -> None:
+        self._prev_dist = None
+
+    feedforward: bool = True
+    """Add v * lane curvature, the yaw rate that holds a curve with zero error."""
+
+    def omega(self, dist: float, angle: float, dt: float, v: float = 0.0, curvature: float = 0.0) -> float:
+        d_rate = 0.0 if self._prev_dist is None else (dist - self._prev_dist) / dt
+        self._prev_dist = dist
+        ff = v * curvature if self.feedforward else 0.0
+        # dist > 0: left of the lane centre -> turn right (negative omega).
+        return ff - self.k_dist * dist - self.k_angle * angle - self.k_d * d_rate
+
+    def act(self, env) -> np.ndarray:
+        """Action for `env` (a LaneFollowingEnv, possibly wrapped)."""
+        base = env.unwrapped
+        lp = base.lane_pose()
+        dt = base.dt * base.frame_skip
+        if lp is None:
+            omega, v = 0.0, 0.0
+        else:
+            v = self.speed
+            omega = self.omega(lp.dist, lp.angle, dt, v * base.robot.max_wheel_speed, lp.curvature)
+        if base.action_mode == "velocity_steering":
+            return np.array([v, np.clip(omega / base.max_omega, -1, 1)], np.float32)
+        r = base.robot
+        half = 0.5 * omega * r.wheel_baseline / r.max_wheel_speed
+        wheels = np.array([v - half, v + half])
+        low, high = base.action_space.low, base.action_space.high
+        # Keep the turn when a wheel saturates: shift both commands together.
+        over = max(0.0, wheels.max() - high[0])
+        under = max(0.0, low[0] - wheels.min())
+        wheels = wheels - over + under
+        return np.clip(wheels, low, high).astype(np.float32)
+
+
+def angle_diff(a: float, b: float) -> float:
+    return math.atan2(math.sin(a - b), math.cos(a - b))

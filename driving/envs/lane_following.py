@@ -1,0 +1,283 @@
+"""LaneFollowingEnv: camera images of a tiled lane world from a differential-drive robot.
+
+The env owns the world (map, lane geometry, robot, camera, collisions) and
+hands a StepState to a reward object it is given; it defines no reward itself.
+`terminated` on collision or leaving the road; `truncated` comes from the
+registration's TimeLimit (500 steps).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields, replace
+from typing import Any
+
+import cv2
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from driving.sim.camera import CameraParams
+from driving.sim.collision import boxes_overlap, proximity_penalty
+from driving.sim.robot import RobotParams, RobotState, footprint_corners, integrate, wheel_velocities
+from driving.sim.scene import RenderParams, Scene
+from driving.world.lanes import LanePose, geometry
+from driving.world.map import Map, load_map
+from rewards.state import StepState
+
+ACTION_MODES = ("wheels", "velocity_steering")
+SAFETY_RAD_MULT = 1.8  # gym-duckietown's safety-circle multiplier
+
+
+def _dataclass_from(cls, node: dict | None, where: str):
+    node = dict(node or {})
+    names = {f.name for f in fields(cls)}
+    unknown = sorted(set(node) - names)
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {unknown}; known: {sorted(names)}")
+    for k, v in list(node.items()):
+        if isinstance(v, list):
+            node[k] = tuple(v)
+    return cls(**node)
+
+
+class LaneFollowingEnv(gym.Env):
+    """Follow the right lane of a Duckietown-style map from the forward camera."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        map: str | Map = "loop",  # noqa: A002 - the field's name in configs
+        reward: Any = None,
+        obs_height: int = 120,
+        obs_width: int = 160,
+        action_mode: str = "wheels",
+        wheel_low: float = 0.0,
+        wheel_high: float = 1.0,
+        max_omega: float = 6.0,
+        dt: float = 1.0 / 30.0,
+        frame_skip: int = 1,
+        start_tile: tuple[int, int] | None = None,
+        start_pose: tuple[float, float, float] | None = None,
+        start_lateral: float = 0.04,
+        start_angle_deg: float = 15.0,
+        render: dict | None = None,
+        camera: dict | None = None,
+        robot: dict | None = None,
+        render_mode: str | None = None,
+    ):
+        super().__init__()
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
+        if not (-1.0 <= wheel_low < wheel_high <= 1.0):
+            raise ValueError(f"env.wheel_low/wheel_high: need -1 <= low < high <= 1, got {wheel_low}, {wheel_high}")
+        if frame_skip < 1:
+            raise ValueError(f"env.frame_skip: must be >= 1, got {frame_skip}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
+        self.map = map if isinstance(map, Map) else load_map(map)
+        self.geometry = geometry(self.map)
+        if reward is None:
+            from rewards.lane import lane_reward
+
+            reward = lane_reward()
+        self.reward = reward
+        self.render_mode = render_mode
+        self.action_mode = action_mode
+        self.max_omega = float(max_omega)
+        self.dt, self.frame_skip = float(dt), int(frame_skip)
+        self.start_tile = tuple(start_tile) if start_tile is not None else None
+        self.start_pose = tuple(start_pose) if start_pose is not None else None
+        self.start_lateral = float(start_lateral)
+        self.start_angle = math.radians(start_angle_deg)
+        self.render_params = _dataclass_from(RenderParams, render, "env.render")
+        self.camera = _dataclass_from(CameraParams, camera, "env.camera")
+        self.robot = _dataclass_from(RobotParams, robot, "env.robot")
+        self.observation_space = spaces.Box(0, 255, (obs_height, obs_width, 3), np.uint8)
+        if action_mode == "wheels":
+            self.action_space = spaces.Box(np.float32(wheel_low), np.float32(wheel_high), (2,), np.float32)
+        else:
+            self.action_space = spaces.Box(np.array([0.0, -1.0], np.float32),
+                                           np.array([1.0, 1.0], np.float32), dtype=np.float32)
+        self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height)
+        objs = [o for o in self.map.objects if o.collidable and o.static]
+        self._obj_boxes = [np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint)) for o in objs]
+        self._obj_centres = np.array([[o.x, o.y] for o in objs]).reshape(-1, 2)
+        self._obj_radii = np.array([SAFETY_RAD_MULT * max(o.footprint) / 2 for o in objs])
+        self._agent_radius = SAFETY_RAD_MULT * max(self.robot.length, self.robot.width) / 2
+        self.state = RobotState()
+        self._steps = 0
+        self._progress = 0.0
+        self._tile: tuple[int, int] | None = None
+        self._trajectory: list[tuple[float, float]] = []
+        self._last: StepState | None = None
+        self._topdown_base: np.ndarray | None = None
+
+    # -- poses -----------------------------------------------------------------
+    def sample_pose(self, rng: np.random.Generator | None = None) -> tuple[float, float, float]:
+        """A random collision-free pose near a right-lane centre, heading near the lane."""
+        rng = rng if rng is not None else self.np_random
+        keys = [self.start_tile] if self.start_tile is not None else sorted(self.geometry.points)
+        for _ in range(200):
+            key = keys[int(rng.integers(len(keys)))]
+            pts, tan = self.geometry.points[key], self.geometry.tangents[key]
+            k = int(rng.integers(len(pts)))
+            s = int(rng.integers(3, pts.shape[1] - 3))
+            (px, py), (tx, ty) = pts[k, s], tan[k, s]
+            off = rng.uniform(-self.start_lateral, self.start_lateral)
+            x, y = px - ty * off, py + tx * off
+            heading = math.atan2(ty, tx) + rng.uniform(-self.start_angle, self.start_angle)
+            if not self._collides(x, y, heading) and self.geometry.on_road((x, y)):
+                return float(x), float(y), float(math.atan2(math.sin(heading), math.cos(heading)))
+        raise RuntimeError(f"map {self.map.path}: found no collision-free start pose in 200 tries")
+
+    def _collides(self, x: float, y: float, heading: float) -> bool:
+        if not self._obj_boxes:
+            return False
+        robot = np.array(footprint_corners(x, y, heading, self.robot.length, self.robot.width,
+                                           self.robot.footprint_offset))
+        near = np.linalg.norm(self._obj_centres - np.array([x, y]), axis=1) < 0.5
+        return any(boxes_overlap(robot, self._obj_boxes[k]) for k in np.flatnonzero(near))
+
+    def teleport(self, x: float, y: float, heading: float) -> np.ndarray:
+        """Move the robot (frame collection); returns the new camera image. Counters are kept."""
+        self.state = RobotState(x, y, heading)
+        self._tile = self.map.tile_at(x, y)
+        return self._observe()
+
+    # -- gym API -----------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        pose = options.get("pose") or self.start_pose
+        if pose is None and self.map.start_pose is not None and self.start_tile is None:
+            pose = self.map.start_pose
+        if pose is None:
+            pose = self.sample_pose()
+        x, y, heading = (float(v) for v in pose)
+        self.state = RobotState(x, y, heading)
+        self._steps = 0
+        self._progress = 0.0
+        self._tile = self.map.tile_at(x, y)
+        self._trajectory = [(x, y)]
+        self.reward.reset()
+        lp = self.geometry.lane_pose((x, y), heading)
+        self._last = self._make_state(lp, (0.0, 0.0), (), 0.0, False, False, False)
+        obs = self._observe()
+        return obs, self._info(self._last, {})
+
+    def _wheels(self, action: np.ndarray) -> tuple[float, float]:
+        if self.action_mode == "wheels":
+            return float(action[0]), float(action[1])
+        v = float(action[0]) * self.robot.max_wheel_speed
+        omega = float(action[1]) * self.max_omega
+        half = 0.5 * omega * self.robot.wheel_baseline
+        return (v - half) / self.robot.max_wheel_speed, (v + half) / self.robot.max_wheel_speed
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float32).reshape(-1)
+        if action.shape != (2,):
+            raise ValueError(f"action must have 2 values, got shape {action.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action}")
+        action = np.clip(action, self.action_space.low, self.action_space.high)
+        wl, wr = self._wheels(action)
+        v, omega = wheel_velocities(wl, wr, self.robot)
+        x0, y0 = self.state.x, self.state.y
+        collided = off_road = False
+        for _ in range(self.frame_skip):
+            self.state = integrate(self.state, v, omega, self.dt)
+            collided = self._collides(self.state.x, self.state.y, self.state.heading)
+            off_road = not self.geometry.on_road((self.state.x, self.state.y))
+            if collided or off_road:
+                break
+        self._steps += 1
+        x, y, h = self.state.x, self.state.y, self.state.heading
+        self._trajectory.append((x, y))
+        lp = self.geometry.lane_pose((x, y), h)
+        progress = 0.0
+        if lp is not None:
+            progress = (x - x0) * lp.tangent[0] + (y - y0) * lp.tangent[1]
+        self._progress += progress
+        tile = self.map.tile_at(x, y)
+        new_tile = tile != self._tile
+        self._tile = tile
+        state = self._make_state(lp, (wl, wr), tuple(float(a) for a in action), progress,
+                                 new_tile, collided, off_road)
+        total, terms = self.reward.compute(state)
+        self._last = state
+        obs = self._observe()
+        return obs, float(total), bool(collided or off_road), False, self._info(state, terms)
+
+    def _make_state(self, lp: LanePose | None, wheels, action, progress, new_tile, collided,
+                    off_road) -> StepState:
+        s = self.state
+        prox = proximity_penalty(np.array([s.x, s.y]), self._agent_radius, self._obj_centres,
+                                 self._obj_radii)
+        lane = dict(on_lane=False, lane_dist=0.0, lane_dot_dir=0.0, lane_angle=0.0, lane_speed=0.0)
+        if lp is not None:
+            lane = dict(on_lane=True, lane_dist=lp.dist, lane_dot_dir=lp.dot_dir, lane_angle=lp.angle,
+                        lane_speed=s.v * lp.dot_dir)
+        return StepState(step=self._steps, dt=self.dt * self.frame_skip, x=s.x, y=s.y,
+                         heading=s.heading, v=s.v, omega=s.omega, wheels=tuple(wheels),
+                         action=action, progress=progress, tile=self._tile, new_tile=new_tile,
+                         collided=collided, off_road=off_road, proximity_penalty=prox,
+                         max_steps=500, **lane)
+
+    def _info(self, state: StepState, terms: dict) -> dict:
+        info = {f.name: getattr(state, f.name) for f in fields(state) if f.name != "extras"}
+        info["lane_progress_total"] = self._progress
+        info["reward_terms"] = dict(terms)
+        return info
+
+    def _observe(self) -> np.ndarray:
+        return self.scene.render_camera(self.state.x, self.state.y, self.state.heading)
+
+    @property
+    def last_state(self) -> StepState | None:
+        return self._last
+
+    def lane_pose(self) -> LanePose | None:
+        """The robot's current lane pose, with progress since reset filled in."""
+        lp = self.geometry.lane_pose((self.state.x, self.state.y), self.state.heading)
+        return None if lp is None else replace(lp, progress=self._progress)
+
+    # -- rendering for videos -----------------------------------------------------
+    def topdown(self, size: int = 240) -> np.ndarray:
+        """Top-down map with objects, the trajectory and the robot, size x size RGB."""
+        gt = self.scene.ground
+        if self._topdown_base is None or self._topdown_base.shape[0] != size:
+            img = cv2.resize(gt.image, (size, size), interpolation=cv2.INTER_AREA)
+            scale = size / gt.image.shape[0]
+            for o in self.map.objects:
+                if o.collidable:
+                    box = gt.world_to_px(np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint))) * scale
+                    cv2.fillPoly(img, [np.round(box).astype(np.int32)], (255, 140, 0))
+            self._topdown_base = img
+        img = self._topdown_base.copy()
+        scale = size / gt.image.shape[0]
+        if len(self._trajectory) > 1:
+            pts = np.round(gt.world_to_px(np.array(self._trajectory)) * scale).astype(np.int32)
+            cv2.polylines(img, [pts], False, (255, 60, 200), 1, cv2.LINE_AA)
+        s = self.state
+        robot = footprint_corners(s.x, s.y, s.heading, self.robot.length * 1.5, self.robot.width * 1.5)
+        pts = np.round(gt.world_to_px(np.array(robot)) * scale).astype(np.int32)
+        cv2.fillPoly(img, [pts], (30, 90, 255))
+        nose = gt.world_to_px(np.array([s.x + 0.15 * math.cos(s.heading), s.y + 0.15 * math.sin(s.heading)])) * scale
+        c = gt.world_to_px(np.array([s.x, s.y])) * scale
+        cv2.line(img, tuple(int(v) for v in c), tuple(int(v) for v in nose), (255, 255, 255), 1, cv2.LINE_AA)
+        return img
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        cam = self._observe()
+        h = 240
+        cam = cv2.resize(cam, (int(round(cam.shape[1] * h / cam.shape[0])), h), interpolation=cv2.INTER_NEAREST)
+        return np.ascontiguousarray(np.concatenate([cam, self.topdown(h)], axis=1))
+
+    def close(self):
+        if getattr(self, "scene", None) is not None:
+            self.scene.close()
+            self.scene = None

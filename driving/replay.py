@@ -1,0 +1,171 @@
+"""A preallocated replay buffer that stores each frame once.
+
+Frames of an episode lie in consecutive slots of a ring: slot i holds the
+observation at which action[i] was taken, and the next observation is slot
+i + 1. When an episode ends, its true final observation takes the following
+slot, which starts no transition (`valid` is False there), and the next
+episode begins one slot further on. So a frame costs one slot whether it is
+an observation, a next observation or both, and episode ends keep the truth:
+`terminated` apart from `truncated` (only `terminated` stops bootstrapping).
+
+Images stay uint8; vectors are float32. The buffer says how much memory it
+needs before it allocates, and refuses a size that will not fit.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch
+
+log = logging.getLogger(__name__)
+
+
+class Batch(NamedTuple):
+    obs: np.ndarray
+    action: np.ndarray
+    reward: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
+
+
+def available_memory() -> int:
+    """Bytes the kernel says a new allocation can use (MemAvailable)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
+
+
+def _obs_dtype(obs_dtype: Any) -> np.dtype:
+    dtype = np.dtype(obs_dtype)
+    return dtype if dtype == np.uint8 else np.dtype(np.float32)
+
+
+class ReplayBuffer:
+    def __init__(self, obs_shape: tuple[int, ...], obs_dtype: Any, action_dim: int,
+                 capacity: int, seed: int = 0, max_memory_fraction: float = 0.9):
+        if capacity < 2:
+            raise ValueError(f"replay capacity must be at least 2, got {capacity}")
+        self.obs_shape = tuple(obs_shape)
+        self.obs_dtype = _obs_dtype(obs_dtype)
+        self.capacity = int(capacity)
+        need = self.bytes_needed(self.obs_shape, self.obs_dtype, action_dim, self.capacity)
+        free = available_memory()
+        log.info("replay: %d slots of %s %s need %.2f GB (%.2f GB available)",
+                 self.capacity, self.obs_shape, self.obs_dtype, need / 1e9, free / 1e9)
+        if need > max_memory_fraction * free:
+            raise MemoryError(
+                f"replay buffer of capacity {self.capacity} needs {need / 1e9:.2f} GB, but only "
+                f"{free / 1e9:.2f} GB is available ({max_memory_fraction:.0%} may be used): "
+                "lower replay.capacity"
+            )
+        self.obs = np.empty((self.capacity, *self.obs_shape), dtype=self.obs_dtype)
+        self.action = np.zeros((self.capacity, action_dim), dtype=np.float32)
+        self.reward = np.zeros(self.capacity, dtype=np.float32)
+        self.terminated = np.zeros(self.capacity, dtype=np.float32)
+        self.valid = np.zeros(self.capacity, dtype=bool)
+        self.rng = np.random.default_rng(seed)
+        self._head = -1  # slot of the newest frame; -1 before the first episode
+        self._filled = 0  # slots ever written, at most capacity
+        self._num_valid = 0
+        self._open = False  # an episode is running and its latest frame is at _head
+
+    @staticmethod
+    def bytes_needed(obs_shape: tuple[int, ...], obs_dtype: Any, action_dim: int,
+                     capacity: int) -> int:
+        return capacity * ReplayBuffer.bytes_per_slot(obs_shape, obs_dtype, action_dim)
+
+    @staticmethod
+    def bytes_per_slot(obs_shape: tuple[int, ...], obs_dtype: Any, action_dim: int) -> int:
+        frame = int(np.prod(obs_shape)) * _obs_dtype(obs_dtype).itemsize
+        # action (float32), reward (float32), terminated (float32), valid (bool)
+        return frame + 4 * action_dim + 4 + 4 + 1
+
+    def __len__(self) -> int:
+        """Number of transitions that can be sampled."""
+        return self._num_valid
+
+    def _write_frame(self, obs: np.ndarray) -> None:
+        self._head = (self._head + 1) % self.capacity
+        self._filled = min(self._filled + 1, self.capacity)
+        # The overwritten slot no longer starts a transition.
+        if self.valid[self._head]:
+            self.valid[self._head] = False
+            self._num_valid -= 1
+        self.obs[self._head] = obs
+
+    def start_episode(self, obs: np.ndarray) -> None:
+        """Store the first observation of an episode (after env.reset)."""
+        self._write_frame(obs)
+        self._open = True
+
+    def add(self, action: np.ndarray, reward: float, next_obs: np.ndarray, terminated: bool,
+            truncated: bool) -> None:
+        """Store one step: the action taken at the latest frame and what followed."""
+        if not self._open:
+            raise RuntimeError("replay: call start_episode(obs) after each env reset, before add")
+        slot = self._head
+        self.action[slot] = action
+        self.reward[slot] = reward
+        self.terminated[slot] = float(terminated)
+        self._write_frame(next_obs)
+        self.valid[slot] = True
+        self._num_valid += 1
+        if terminated or truncated:
+            self._open = False
+
+    def sample(self, batch_size: int) -> Batch:
+        if self._num_valid == 0:
+            raise RuntimeError("replay: no transitions to sample yet")
+        idx = self.rng.integers(0, self._filled, size=batch_size)
+        bad = ~self.valid[idx]
+        # Invalid slots (episode ends, the newest frame) are few: redraw them.
+        while bad.any():
+            idx[bad] = self.rng.integers(0, self._filled, size=int(bad.sum()))
+            bad = ~self.valid[idx]
+        next_idx = (idx + 1) % self.capacity
+        return Batch(self.obs[idx], self.action[idx], self.reward[idx], self.obs[next_idx],
+                     self.terminated[idx])
+
+    # -- state -------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue: arrays as tensors (no copies), counters, RNG."""
+        n = self._filled
+        return {
+            "obs": torch.from_numpy(self.obs[:n]),
+            "action": torch.from_numpy(self.action[:n]),
+            "reward": torch.from_numpy(self.reward[:n]),
+            "terminated": torch.from_numpy(self.terminated[:n]),
+            "valid": torch.from_numpy(self.valid[:n]),
+            "capacity": self.capacity,
+            "head": self._head,
+            "filled": self._filled,
+            "open": self._open,
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if int(state["capacity"]) != self.capacity:
+            raise ValueError(f"replay: the saved buffer has capacity {int(state['capacity'])}, "
+                             f"this one {self.capacity}: resume with the same replay.capacity")
+        n = int(state["filled"])
+        for name in ("obs", "action", "reward", "terminated", "valid"):
+            getattr(self, name)[:n] = state[name].numpy()
+        self.valid[n:] = False
+        self._head, self._filled, self._open = int(state["head"]), n, bool(state["open"])
+        self._num_valid = int(self.valid.sum())
+        self.rng.bit_generator.state = state["rng"]
+
+    def rng_state(self) -> dict[str, Any]:
+        return self.rng.bit_generator.state
+
+    def set_rng_state(self, state: dict[str, Any]) -> None:
+        self.rng.bit_generator.state = state

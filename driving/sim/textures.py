@@ -1,0 +1,177 @@
+"""Bake a whole map into one ground texture with OpenCV.
+
+One texture on one quad is what makes pybullet's EGL projective-texture path
+fast (one draw call for the ground, no per-tile bodies). Markings follow real
+Duckietown tiles (58.5 cm): a solid white line near each outer road edge
+(about 4.8 cm), a dashed yellow centre line (about 2.4 cm), red stop lines
+across the incoming lane at intersections.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from driving.world.lanes import EDGE_NORMAL, INTERSECTIONS, OPENINGS
+from driving.world.map import Map, Tile
+
+# RGB colours.
+ASPHALT = (48, 48, 52)
+GRASS = (62, 122, 52)
+FLOOR = (136, 116, 92)
+EMPTY = (20, 20, 20)
+WHITE = (235, 235, 235)
+YELLOW = (240, 190, 20)
+RED = (200, 30, 30)
+
+WHITE_WIDTH = 0.08  # tile units
+WHITE_CENTER = 0.5 - 0.02 - WHITE_WIDTH / 2  # lateral offset of the white line centre
+YELLOW_WIDTH = 0.04
+DASH = 0.1
+STOP_WIDTH = 0.06
+STOP_DEPTH = 0.06
+
+
+@dataclass(frozen=True)
+class GroundTexture:
+    image: np.ndarray  # S x S x 3 uint8, RGB; row 0 is the north edge (y = y0 + L)
+    x0: float  # world x of the texture's west edge
+    y0: float  # world y of the texture's south edge
+    extent: float  # L: the texture covers [x0, x0 + L] x [y0, y0 + L]
+
+    @property
+    def px_per_m(self) -> float:
+        return self.image.shape[0] / self.extent
+
+    def world_to_px(self, xy: np.ndarray) -> np.ndarray:
+        xy = np.asarray(xy, dtype=np.float64)
+        s = self.image.shape[0]
+        col = (xy[..., 0] - self.x0) / self.extent * s
+        row = (1.0 - (xy[..., 1] - self.y0) / self.extent) * s
+        return np.stack([col, row], axis=-1)
+
+
+def _centre_line(a: str, b: str, n: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """Road centre line (tile units, canonical frame) from edge a to edge b: points, unit tangents."""
+    na, nb = np.array(EDGE_NORMAL[a]), np.array(EDGE_NORMAL[b])
+    h_in, h_out = -na, nb
+    t = np.linspace(0.0, 1.0, n)
+    turn = h_in[0] * h_out[1] - h_in[1] * h_out[0]
+    if abs(turn) < 1e-9:
+        p0, p1 = 0.5 * na, 0.5 * nb
+        pts = p0 + t[:, None] * (p1 - p0)
+        tan = np.repeat(h_in[None], n, axis=0)
+        return pts, tan
+    corner = 0.5 * na + 0.5 * nb  # the corner the road turns around
+    start = 0.5 * na - corner
+    a0 = math.atan2(start[1], start[0])
+    sweep = math.pi / 2 * (1 if turn > 0 else -1)
+    ang = a0 + t * sweep
+    pts = corner + 0.5 * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    tan = np.sign(sweep) * np.stack([-np.sin(ang), np.cos(ang)], axis=1)
+    return pts, tan
+
+
+class _Painter:
+    def __init__(self, tex: np.ndarray, gt: GroundTexture, m: Map, tile: Tile):
+        self.tex, self.gt, self.m = tex, gt, m
+        c, s = math.cos(tile.angle), math.sin(tile.angle)
+        self.rot = np.array([[c, -s], [s, c]])
+        self.centre = np.array(m.tile_center(tile.i, tile.j))
+        self.scale = gt.px_per_m * m.tile_size  # px per tile unit
+
+    def px(self, uv: np.ndarray) -> np.ndarray:
+        world = self.centre + (np.asarray(uv) @ self.rot.T) * self.m.tile_size
+        return np.round(self.gt.world_to_px(world) * 16).astype(np.int32)  # 4 fractional bits
+
+    def polyline(self, uv: np.ndarray, colour, width: float) -> None:
+        thick = max(1, int(round(width * self.scale)))
+        cv2.polylines(self.tex, [self.px(uv)], False, colour, thick, cv2.LINE_AA, shift=4)
+
+    def polygon(self, uv: np.ndarray, colour) -> None:
+        cv2.fillPoly(self.tex, [self.px(uv)], colour, cv2.LINE_AA, shift=4)
+
+
+def _paint_road(p: _Painter, a: str, b: str) -> None:
+    pts, tan = _centre_line(a, b)
+    left = np.stack([-tan[:, 1], tan[:, 0]], axis=1)
+    for side in (-1.0, 1.0):
+        p.polyline(pts + side * WHITE_CENTER * left, WHITE, WHITE_WIDTH)
+    # Yellow dashes: split the centre line by arc length.
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    k = 0
+    start = DASH / 2
+    while start < s[-1]:
+        end = min(start + DASH, s[-1])
+        sel = (s >= start) & (s <= end)
+        if sel.sum() >= 2:
+            p.polyline(pts[sel], YELLOW, YELLOW_WIDTH)
+        start += 2 * DASH
+        k += 1
+
+
+def _paint_intersection(p: _Painter, kind: str) -> None:
+    openings = OPENINGS[kind]
+    for edge in ("N", "E", "S", "W"):
+        n = np.array(EDGE_NORMAL[edge])
+        along = np.array([-n[1], n[0]])  # edge direction, counter-clockwise
+        if edge not in openings:
+            line = np.stack([WHITE_CENTER * n - 0.5 * along, WHITE_CENTER * n + 0.5 * along])
+            p.polyline(line, WHITE, WHITE_WIDTH)
+            continue
+        # Incoming lane: entering through this edge heading -n; its right side
+        # is +along... (right of heading h = (h_y, -h_x)).
+        h = -n
+        right = np.array([h[1], -h[0]])
+        d0 = 0.5 - STOP_DEPTH
+        quad = np.stack([
+            d0 * n, d0 * n + 0.46 * right,
+            (d0 - STOP_WIDTH) * n + 0.46 * right, (d0 - STOP_WIDTH) * n,
+        ])
+        p.polygon(quad, RED)
+        # White corner stubs continue the neighbours' edge lines a little.
+        for side in (-1.0, 1.0):
+            stub = np.stack([0.5 * n + side * WHITE_CENTER * along,
+                             (0.5 - 0.12) * n + side * WHITE_CENTER * along])
+            p.polyline(stub, WHITE, WHITE_WIDTH)
+
+
+def bake_ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = 2,
+                        seed: int = 0) -> GroundTexture:
+    """The map as one square RGB texture, with `margin_tiles` of floor around it."""
+    side_tiles = max(m.width, m.height) + 2 * margin_tiles
+    size = side_tiles * px_per_tile
+    extent = side_tiles * m.tile_size
+    x0 = -margin_tiles * m.tile_size
+    y0 = -margin_tiles * m.tile_size
+    gt = GroundTexture(np.empty((size, size, 3), np.uint8), x0, y0, extent)
+    tex = gt.image
+    tex[:] = FLOOR
+    colours = {"asphalt": ASPHALT, "grass": GRASS, "floor": FLOOR, "empty": EMPTY,
+               "calibration_tile": (200, 200, 200)}
+    for row in m.tiles:
+        for tile in row:
+            colour = ASPHALT if tile.drivable else colours[tile.kind]
+            ts = m.tile_size
+            x, y = tile.i * ts, (m.height - 1 - tile.j) * ts
+            c0, r0 = gt.world_to_px(np.array([x, y + ts]))
+            c1, r1 = gt.world_to_px(np.array([x + ts, y]))
+            tex[int(round(r0)):int(round(r1)), int(round(c0)):int(round(c1))] = colour
+    # Grain, so that surfaces are not flat colour (features for the encoder,
+    # optical flow for the robot). Seeded: the same map always looks the same.
+    rng = np.random.default_rng(seed)
+    noise = rng.normal(0.0, 5.0, (size // 4, size // 4)).astype(np.float32)
+    noise = cv2.resize(noise, (size, size), interpolation=cv2.INTER_LINEAR)
+    tex[:] = np.clip(tex.astype(np.float32) + noise[..., None], 0, 255).astype(np.uint8)
+    for tile in m.drivable_tiles():
+        p = _Painter(tex, gt, m, tile)
+        if tile.kind in INTERSECTIONS:
+            _paint_intersection(p, tile.kind)
+        else:
+            a, b = OPENINGS[tile.kind]
+            _paint_road(p, a, b)
+    return gt

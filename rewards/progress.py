@@ -1,0 +1,48 @@
+"""Progress along the lane: an extra term the seeds lack.
+
+The paper's agents learned to spin in place in the lane centre, where the lane
+reward is neutral and nothing is ever risked. This term pays for metres actually
+driven along the lane direction since the last step (StepState.progress), so
+standing, spinning and wiggling earn nothing and driving against the lane costs.
+Beside v.d it is the distance rather than the speed: summed over an episode it is
+the metres driven along the lane, a number one can read off a video.
+
+With the default dt of 1/30 s, progress_weight = 30 makes one metre per second of
+progress worth as much as alpha = 1 on v.d.
+"""
+
+from __future__ import annotations
+
+from rewards.base import Reward, TerminalOverride, WeightedSum
+from rewards.lane import lane_outcomes, lane_terms
+from rewards.state import StepState
+
+
+class LaneProgress:
+    """Metres travelled along the lane direction during this step (signed)."""
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, state: StepState) -> float:
+        return state.progress
+
+
+def progress_reward(
+    alpha: float = 1.0,
+    beta: float = 10.0,
+    gamma: float = 40.0,
+    progress_weight: float = 30.0,
+    off_road_value: float = -1000.0,
+    collision_value: float = -1000.0,
+) -> Reward:
+    """The lane reward plus progress_weight * (metres along the lane this step).
+
+    Term keys: lane_speed, lane_dist, proximity, progress, collision, off_road.
+    """
+    terms, weights = lane_terms(alpha, beta, gamma)
+    terms["progress"] = LaneProgress()
+    weights["progress"] = progress_weight
+    return TerminalOverride(
+        WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value)
+    )
