@@ -91,11 +91,13 @@ def main() -> None:
     m.box(0.0, 0.0, 0.0, 0.12, 0.12, 0.45)
     m.frustum(0.0, 0.0, 0.35, 0.4, 0.05, 0.65)
     m.write(OUT / "tree.obj")
-    m = Obj()  # ground quad, unit square with uv for TinyRenderer
+    # Ground quad, unit square. Its uv (read by TinyRenderer only; EGL's
+    # projective mode computes its own) has v = 1 at the south edge, matching
+    # the texture file, which scene.py stores south row first.
     OUT.joinpath("quad.obj").write_text(
         "# unit ground quad, scaled to the map texture's extent\n"
         "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
-        "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+        "vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nvn 0 0 1\n"
         "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n")
 
 

@@ -245,28 +245,34 @@ class LaneFollowingEnv(gym.Env):
 
     # -- rendering for videos -----------------------------------------------------
     def topdown(self, size: int = 240) -> np.ndarray:
-        """Top-down map with objects, the trajectory and the robot, size x size RGB."""
+        """Top-down view of the map (cropped to it) with objects, trajectory and robot; size rows."""
         gt = self.scene.ground
+        ts = self.map.tile_size
+        w, h = self.map.extent
+        lo = gt.world_to_px(np.array([-0.25 * ts, h + 0.25 * ts]))
+        hi = gt.world_to_px(np.array([w + 0.25 * ts, -0.25 * ts]))
+        scale = size / (hi[1] - lo[1])
+        width = int(round((hi[0] - lo[0]) * scale))
+
+        def px(xy) -> np.ndarray:
+            return np.round((gt.world_to_px(np.asarray(xy)) - lo) * scale).astype(np.int32)
+
         if self._topdown_base is None or self._topdown_base.shape[0] != size:
-            img = cv2.resize(gt.image, (size, size), interpolation=cv2.INTER_AREA)
-            scale = size / gt.image.shape[0]
+            crop = gt.image[int(lo[1]):int(np.ceil(hi[1])), int(lo[0]):int(np.ceil(hi[0]))]
+            img = cv2.resize(crop, (width, size), interpolation=cv2.INTER_AREA)
             for o in self.map.objects:
                 if o.collidable:
-                    box = gt.world_to_px(np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint))) * scale
-                    cv2.fillPoly(img, [np.round(box).astype(np.int32)], (255, 140, 0))
+                    cv2.fillPoly(img, [px(footprint_corners(o.x, o.y, o.heading, *o.footprint))], (255, 140, 0))
             self._topdown_base = img
         img = self._topdown_base.copy()
-        scale = size / gt.image.shape[0]
         if len(self._trajectory) > 1:
-            pts = np.round(gt.world_to_px(np.array(self._trajectory)) * scale).astype(np.int32)
-            cv2.polylines(img, [pts], False, (255, 60, 200), 1, cv2.LINE_AA)
+            cv2.polylines(img, [px(self._trajectory)], False, (255, 60, 200), 1, cv2.LINE_AA)
         s = self.state
-        robot = footprint_corners(s.x, s.y, s.heading, self.robot.length * 1.5, self.robot.width * 1.5)
-        pts = np.round(gt.world_to_px(np.array(robot)) * scale).astype(np.int32)
-        cv2.fillPoly(img, [pts], (30, 90, 255))
-        nose = gt.world_to_px(np.array([s.x + 0.15 * math.cos(s.heading), s.y + 0.15 * math.sin(s.heading)])) * scale
-        c = gt.world_to_px(np.array([s.x, s.y])) * scale
-        cv2.line(img, tuple(int(v) for v in c), tuple(int(v) for v in nose), (255, 255, 255), 1, cv2.LINE_AA)
+        robot = footprint_corners(s.x, s.y, s.heading, self.robot.length * 1.3, self.robot.width * 1.3)
+        cv2.fillPoly(img, [px(robot)], (30, 90, 255))
+        nose = px([s.x + 0.12 * math.cos(s.heading), s.y + 0.12 * math.sin(s.heading)])
+        cv2.line(img, tuple(int(v) for v in px([s.x, s.y])), tuple(int(v) for v in nose),
+                 (255, 255, 255), 1, cv2.LINE_AA)
         return img
 
     def render(self):

@@ -1,7 +1,10 @@
 """The pybullet world of one map: one textured ground quad, object meshes, the robot.
 
 Built once per env; reset moves bodies and never rebuilds (rebuilding leaks
-memory in the EGL plugin). Rendering uses pybullet's EGL plugin in its
+memory in the EGL plugin). All scenes of a process live in one shared pybullet
+client, each at its own offset 50 m apart (far beyond the camera's far plane):
+the EGL plugin holds one GL context per process, and unloading it from any
+client (which disconnecting a client does) blanks every other client's camera. Rendering uses pybullet's EGL plugin in its
 projective-texture mode by default: uv = (P V x).xy / w with V = identity and a
 P that maps the texture's world square onto [0, 1]^2, so the whole baked map is
 one texture lookup and no shadow map is drawn. TinyRenderer (CPU) is the named
@@ -61,7 +64,7 @@ class RenderParams:
     light_direction: tuple[float, float, float] = (0.3, 0.2, 1.0)
     ambient: float = 0.6
     diffuse: float = 0.5
-    specular: float = 0.05
+    specular: float = 0.0
     render_native: bool = False
     """Render at the native 480 x 640 and resize (slow), instead of rendering at the observation size."""
 
@@ -137,6 +140,80 @@ def resolve_backend(backend: str, fallback: str) -> str:
     raise RuntimeError(msg + " Or set render.backend=tiny, or render.fallback=tiny.")
 
 
+SLOT_SPACING = 50.0  # metres between scenes sharing the process client (far plane is 8 m)
+
+
+@dataclass
+class _Built:
+    """Bodies of one built map in the shared client, reusable by a later Scene of the same map."""
+
+    slot: int
+    ground: GroundTexture
+    ground_id: int
+    object_ids: list[int]
+    robot_id: int
+
+
+class _SharedClient:
+    """The process's one pybullet client (with the EGL plugin when asked) and its built scenes.
+
+    Bodies are never removed: pybullet reuses body ids after removeBody and the
+    EGL renderer then textures the wrong body. A closed Scene parks its bodies
+    here and the next Scene of the same map (same tiles, objects, texture
+    resolution) takes them back, so memory is bounded by the number of scenes
+    open at once.
+    """
+
+    client = None
+    egl = False
+    pid = None
+    n_slots = 0
+    free: dict[tuple, list[_Built]] = {}
+
+    @classmethod
+    def get(cls, want_egl: bool):
+        if cls.client is None or cls.pid != os.getpid():
+            cls.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
+            cls.pid, cls.egl, cls.n_slots, cls.free = os.getpid(), False, 0, {}
+        if want_egl and not cls.egl:
+            with _quiet_stdout():
+                plugin = cls.client.loadPlugin(
+                    pkgutil.get_loader("eglRenderer").get_filename(), "_eglRendererPlugin")
+            if plugin < 0:
+                raise RuntimeError("pybullet EGL plugin failed to load in this process")
+            cls.egl = True
+        return cls.client
+
+    @classmethod
+    def take(cls, key: tuple) -> _Built | None:
+        pool = cls.free.get(key)
+        return pool.pop() if pool else None
+
+    _files = None
+
+    @classmethod
+    def files_dir(cls) -> str:
+        """A folder for generated meshes and textures, removed when the process exits."""
+        if cls._files is None:
+            cls._files = tempfile.TemporaryDirectory(prefix="duckdrive_scene_")
+        return cls._files.name
+
+    @classmethod
+    def new_slot(cls) -> int:
+        cls.n_slots += 1
+        return cls.n_slots - 1
+
+    @classmethod
+    def give_back(cls, key: tuple, built: _Built) -> None:
+        if cls.pid == os.getpid():
+            cls.free.setdefault(key, []).append(built)
+
+
+def _scene_key(m: Map, render: RenderParams, robot_height: float) -> tuple:
+    tiles = tuple(tuple(row) for row in m.tiles)
+    return (m.tile_size, tiles, tuple(m.objects), render.px_per_tile, robot_height)
+
+
 class Scene:
     """One map's pybullet world and its camera renderer."""
 
@@ -145,44 +222,58 @@ class Scene:
         self.map, self.params, self.camera = m, render, camera
         self.width, self.height = width, height
         self.backend = resolve_backend(render.backend, render.fallback)
-        self.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
-        self._plugin = -1
-        if self.backend == "egl":
-            with _quiet_stdout():
-                self._plugin = self.client.loadPlugin(
-                    pkgutil.get_loader("eglRenderer").get_filename(), "_eglRendererPlugin")
-            if self._plugin < 0:
-                raise RuntimeError("pybullet EGL plugin failed to load in this process")
-        self.ground: GroundTexture = bake_ground_texture(m, render.px_per_tile)
-        self._tmp = tempfile.TemporaryDirectory(prefix="duckdrive_")
-        self._build_ground()
-        self.object_ids = [self._add_object(o) for o in m.objects]
-        self.robot_id = self._add_mesh("duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
+        self.client = _SharedClient.get(self.backend == "egl")
+        self._key = _scene_key(m, render, robot_height)
+        built = _SharedClient.take(self._key)
+        if built is None:
+            self.slot = slot = _SharedClient.new_slot()
+            self.offset = slot * SLOT_SPACING  # along x
+            self.ground = bake_ground_texture(m, render.px_per_tile)
+            self._build_ground()
+            object_ids = [self._add_object(o) for o in m.objects]
+            robot_id = self._add_mesh("duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
+            built = _Built(slot, self.ground, self.ground_id, object_ids, robot_id)
+        self._built = built
+        self.slot, self.ground, self.ground_id = built.slot, built.ground, built.ground_id
+        self.object_ids, self.robot_id = built.object_ids, built.robot_id
+        self.offset = self.slot * SLOT_SPACING
         rw, rh = (camera.native_width, camera.native_height) if render.render_native else (width, height)
         self._render_size = (rw, rh)
         self._proj = projection_matrix(self.client, rw, rh, camera)
-        L, x0, y0 = self.ground.extent, self.ground.x0, self.ground.y0
+        L, x0, y0 = self.ground.extent, self.ground.x0 + self.offset, self.ground.y0
         self._ptex_view = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
         self._ptex_proj = [1 / L, 0, 0, 0, 0, -1 / L, 0, 0, 0, 0, 1, 0, -x0 / L, 1 + y0 / L, 0, 1]
         sky = render.sky_color
         self._sky = None if sky is None else np.array([int(255 * c) for c in sky], np.uint8)
 
     def _build_ground(self) -> None:
+        """One quad whose OBJ names its own texture (an MTL with map_Kd).
+
+        Texturing through changeVisualShape(textureUniqueId=...) textured another
+        scene's quad here once several scenes shared the client; a mesh that
+        carries its texture cannot be mixed up. Each slot gets its own files.
+        """
         c = self.client
         L = self.ground.extent
-        vs = c.createVisualShape(p.GEOM_MESH, fileName=str(MESHES / "quad.obj"), meshScale=[L, L, 1])
-        # The ground is the first body, so the texture cannot land on another one.
-        self.ground_id = c.createMultiBody(0, -1, vs, basePosition=[self.ground.x0, self.ground.y0, 0])
-        png = Path(self._tmp.name) / "ground.png"
-        cv2.imwrite(str(png), cv2.cvtColor(self.ground.image, cv2.COLOR_RGB2BGR))
-        tex = c.loadTexture(str(png))
-        c.changeVisualShape(self.ground_id, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1])
+        folder = Path(_SharedClient.files_dir())
+        stem = f"ground_{os.getpid()}_{self.slot}"
+        # pybullet samples texture row 0 at v = 0 (the quad's south edge) in
+        # both backends, while GroundTexture keeps row 0 north: flip once here.
+        cv2.imwrite(str(folder / f"{stem}.png"),
+                    cv2.cvtColor(np.ascontiguousarray(self.ground.image[::-1]), cv2.COLOR_RGB2BGR))
+        (folder / f"{stem}.mtl").write_text(
+            f"newmtl ground\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nmap_Kd {stem}.png\n")
+        quad = (MESHES / "quad.obj").read_text()
+        (folder / f"{stem}.obj").write_text(f"mtllib {stem}.mtl\nusemtl ground\n" + quad)
+        vs = c.createVisualShape(p.GEOM_MESH, fileName=str(folder / f"{stem}.obj"), meshScale=[L, L, 1])
+        self.ground_id = c.createMultiBody(0, -1, vs, basePosition=[self.ground.x0 + self.offset,
+                                                                     self.ground.y0, 0])
 
     def _add_mesh(self, mesh: str, rgba, h: float, scale=None) -> int:
         scale = scale or [h, h, h]
         vs = self.client.createVisualShape(p.GEOM_MESH, fileName=str(MESHES / mesh),
                                            meshScale=scale, rgbaColor=list(rgba))
-        return self.client.createMultiBody(0, -1, vs, basePosition=[0, 0, -10])
+        return self.client.createMultiBody(0, -1, vs, basePosition=[self.offset, 0, -10])
 
     def _add_object(self, o) -> int:
         kind = o.base_kind
@@ -200,14 +291,14 @@ class Scene:
 
     def move(self, body: int, x: float, y: float, heading: float, z: float = 0.0) -> None:
         q = self.client.getQuaternionFromEuler([0, 0, heading])
-        self.client.resetBasePositionAndOrientation(body, [x, y, z], q)
+        self.client.resetBasePositionAndOrientation(body, [x + self.offset, y, z], q)
 
     def render_camera(self, x: float, y: float, heading: float) -> np.ndarray:
         """H x W x 3 uint8 RGB image from the robot's camera."""
         c = self.client
         rw, rh = self._render_size
-        view = view_matrix(c, x, y, heading, self.camera)
-        common = dict(shadow=0, lightDirection=list(self.params.light_direction),
+        view = view_matrix(c, x + self.offset, y, heading, self.camera)
+        common = dict(shadow=0, lightDirection=list(self.params.light_direction), lightDistance=1e5,
                       lightAmbientCoeff=self.params.ambient, lightDiffuseCoeff=self.params.diffuse,
                       lightSpecularCoeff=self.params.specular)
         if self.backend == "egl":
@@ -229,18 +320,21 @@ class Scene:
             img = cv2.resize(img, (self.width, self.height), interpolation=cv2.INTER_AREA)
         return img
 
+    def __deepcopy__(self, memo):
+        raise TypeError("a Scene holds pybullet bodies and cannot be deep-copied; build a new env")
+
     def close(self) -> None:
-        if getattr(self, "client", None) is not None:
-            try:
-                if self._plugin >= 0:
-                    self.client.unloadPlugin(self._plugin)
-                self.client.disconnect()
-            except p.error:
-                pass
-            self.client = None
-        if getattr(self, "_tmp", None) is not None:
-            self._tmp.cleanup()
-            self._tmp = None
+        """Park this scene's bodies for reuse; the shared client (and GL context) stays."""
+        built = getattr(self, "_built", None)
+        if built is not None:
+            self._built = None
+            if self.client is _SharedClient.client:
+                try:
+                    self.move(built.robot_id, 0.0, 0.0, 0.0, z=-10.0)
+                except p.error:
+                    pass
+                _SharedClient.give_back(self._key, built)
+        self.client = None
 
     def __del__(self):
         self.close()

@@ -1,0 +1,18 @@
+# The main job: drive the lane world with the scripted PD controller and write
+# an mp4 of the drive plus a PNG of what the camera sees.
+defaults:
+  - env: lane_following
+  - obs: pixels
+  - _self_
+
+seed: 0
+steps: 300
+controller:
+  _target_: driving.controllers.LaneFollowingController
+  speed: 0.5
+video_fps: 30
+hydra:
+  run:
+    dir: outputs/drive/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,44 @@
+"""Benchmarks (speed and memory targets live here, never in timed tests); JSON out.
+
+    python scripts/benchmark.py env          # env steps/s per backend, size, processes
+    python scripts/benchmark.py agent        # TD3 updates/s, replay bytes/transition
+    python scripts/benchmark.py autoencoder  # pretraining images/s, encode frames/s
+    python scripts/benchmark.py env out=docs/benchmarks/env.json
+
+Every figure carries the /proc/loadavg read beside it: this machine is shared.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+SUITES = {
+    "env": "driving.sim.benchmark",
+    "agent": "driving.agents.benchmark",
+    "autoencoder": "autoencoder.benchmark",
+}
+
+
+def main(argv: list[str]) -> None:
+    if not argv or argv[0] not in SUITES:
+        sys.exit(f"usage: benchmark.py {{{'|'.join(SUITES)}}} [out=PATH]")
+    suite = argv[0]
+    opts = dict(a.split("=", 1) for a in argv[1:] if "=" in a)
+    out = Path(opts.pop("out", f"outputs/benchmarks/{suite}.json"))
+    import importlib
+
+    mod = importlib.import_module(SUITES[suite])
+    result = mod.run(out) if suite == "agent" else mod.run(**{k: int(v) if v.isdigit() else v for k, v in opts.items()})
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, indent=2))
+    os.replace(tmp, out)
+    print(json.dumps(result, indent=2))
+    print(f"wrote {out}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

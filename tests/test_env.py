@@ -1,0 +1,218 @@
+"""LaneFollowingEnv: Gymnasium contract, determinism, episode ends, rendering, the PD expert."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import driving.envs  # noqa: F401
+from driving.controllers import LaneFollowingController
+from driving.sim import scene as scene_mod
+
+ENV_ID = "duckdrive/LaneFollowing-v0"
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make(ENV_ID, map="loop")
+    yield e
+    e.close()
+
+
+def test_check_env_passes():
+    e = gym.make(ENV_ID, map="loop")
+    check_env(e.unwrapped, skip_render_check=True)
+    e.close()
+
+
+def test_spaces_and_info(env):
+    obs, info = env.reset(seed=3)
+    assert env.observation_space == gym.spaces.Box(0, 255, (120, 160, 3), np.uint8)
+    assert obs.shape == (120, 160, 3) and obs.dtype == np.uint8
+    obs, r, term, trunc, info = env.step(np.array([0.3, 0.3], np.float32))
+    for key in ("x", "y", "heading", "v", "omega", "lane_dist", "lane_dot_dir", "tile",
+                "collided", "off_road", "proximity_penalty", "reward_terms"):
+        assert key in info
+    assert info["v"] == pytest.approx(0.3 * 1.2)
+    assert sum(info["reward_terms"].values()) == pytest.approx(r)
+
+
+def test_same_seed_same_rollout():
+    def rollout():
+        e = gym.make(ENV_ID, map="town")
+        obs, _ = e.reset(seed=11)
+        frames, rng = [obs], np.random.default_rng(0)
+        for _ in range(20):
+            obs, *_ = e.step(rng.uniform(0, 1, 2).astype(np.float32))
+            frames.append(obs)
+        e.close()
+        return np.stack(frames)
+
+    a, b = rollout(), rollout()
+    assert np.array_equal(a, b)
+
+
+def test_time_limit_truncates_at_500():
+    e = gym.make(ENV_ID, map="loop")
+    e.reset(seed=0)
+    still = np.zeros(2, np.float32)
+    for k in range(500):
+        _, _, term, trunc, _ = e.step(still)
+        assert not term
+        if trunc:
+            break
+    assert trunc and k == 499
+    e.close()
+
+
+def test_off_road_terminates():
+    e = gym.make(ENV_ID, map="straight")
+    m = e.unwrapped.map
+    x, y = m.tile_center(1, 4)
+    e.reset(seed=0, options={"pose": (x, y, 0.0)})  # facing east, towards the grass
+    for _ in range(100):
+        _, r, term, trunc, info = e.step(np.array([1.0, 1.0], np.float32))
+        if term:
+            break
+    assert term and info["off_road"] and not info["collided"]
+    assert r == pytest.approx(-1000.0)
+    e.close()
+
+
+def test_collision_terminates():
+    e = gym.make(ENV_ID, map="loop_obstacles")
+    duck = next(o for o in e.unwrapped.map.objects if o.name == "duckie_north")
+    # 30 cm east of the duckie, facing it (west), on its lane.
+    e.reset(seed=0, options={"pose": (duck.x + 0.3, duck.y, math.pi)})
+    prox = []
+    for _ in range(60):
+        _, _, term, _, info = e.step(np.array([0.5, 0.5], np.float32))
+        prox.append(info["proximity_penalty"])
+        if term:
+            break
+    assert term and info["collided"]
+    assert min(prox) < 0.0  # the proximity penalty grew before the hit
+    e.close()
+
+
+def test_action_modes_and_bad_config():
+    e = gym.make(ENV_ID, map="loop", action_mode="velocity_steering")
+    assert e.action_space.low.tolist() == [0.0, -1.0]
+    e.reset(seed=0)
+    _, _, _, _, info = e.step(np.array([0.5, 1.0], np.float32))
+    assert info["omega"] == pytest.approx(6.0) and info["v"] == pytest.approx(0.6)
+    e.close()
+    with pytest.raises(ValueError, match="env.action_mode"):
+        gym.make(ENV_ID, action_mode="torque")
+    with pytest.raises(ValueError, match=r"env.render: unknown field\(s\) \['backnd'\]"):
+        gym.make(ENV_ID, render={"backnd": "egl"})
+    with pytest.raises(ValueError, match="render.backend"):
+        gym.make(ENV_ID, render={"backend": "opengl"})
+
+
+def test_pd_controller_drives_a_lap_of_the_large_loop():
+    e = gym.make(ENV_ID, map="large_loop", max_episode_steps=1500)
+    m = e.unwrapped.map
+    x, y = m.tile_center(1, 3)
+    start = (x - 0.2 * m.tile_size, y, -math.pi / 2)  # right lane of straight/S, heading south
+    e.reset(seed=0, options={"pose": start})
+    ctrl = LaneFollowingController(speed=0.7)
+    tiles, dists, lap = [], [], False
+    for _ in range(1500):
+        _, _, term, trunc, info = e.step(ctrl.act(e))
+        assert not term, info
+        dists.append(abs(info["lane_dist"]))
+        if not tiles or tiles[-1] != info["tile"]:
+            tiles.append(info["tile"])
+        if len(set(tiles)) == len(m.drivable_tiles()) and info["tile"] == (1, 3) and len(tiles) > 2:
+            lap = True
+            break
+    assert lap, tiles
+    assert max(dists) < 0.06  # never near the lane edge (0.117 m)
+    e.close()
+
+
+@pytest.mark.parametrize("backend", ["egl", "tiny"])
+def test_camera_sees_the_road_where_it_is(backend):
+    """Asphalt below the horizon ahead, a white edge line to the right, sky on top."""
+    e = gym.make(ENV_ID, map="large_loop", render={"backend": backend, "fallback": "tiny"})
+    m = e.unwrapped.map
+    x, y = m.tile_center(3, 5)  # bottom straight/E
+    obs, _ = e.reset(seed=0, options={"pose": (x - 0.1, y - 0.2 * m.tile_size, 0.0)})
+    bottom = obs[100:120, 60:100].reshape(-1, 3).mean(0)
+    assert bottom.max() < 90 and abs(bottom[0] - bottom[2]) < 20  # grey asphalt, not floor or grass
+    right = obs[95:120, 150:160].reshape(-1, 3).mean(0)
+    assert right.min() > 120  # the white edge line on the right (EGL blurs it)
+    sky = obs[0:10].reshape(-1, 3).mean(0)
+    assert sky[2] > 200 and sky[0] < 150
+    e.close()
+
+
+def test_backends_look_alike():
+    imgs = []
+    for backend in ("egl", "tiny"):
+        e = gym.make(ENV_ID, map="large_loop", render={"backend": backend, "fallback": "tiny"})
+        obs, _ = e.reset(seed=5)
+        imgs.append(obs.astype(np.float32))
+        e.close()
+    assert np.abs(imgs[0] - imgs[1]).mean() < 25
+
+
+def test_no_egl_fails_clearly_or_falls_back(monkeypatch, caplog):
+    monkeypatch.setattr(scene_mod, "_EGL_STATUS", {"result": "failed", "why": "no EGL device"})
+    with pytest.raises(RuntimeError, match="EGL renderer could not load .*no EGL device"):
+        scene_mod.resolve_backend("egl", "none")
+    with caplog.at_level("WARNING"):
+        assert scene_mod.resolve_backend("egl", "tiny") == "tiny"
+        assert scene_mod.resolve_backend("egl", "tiny") == "tiny"
+    assert sum("Falling back to TinyRenderer" in r.message for r in caplog.records) == 1
+
+
+def test_render_rgb_array_and_reset_keeps_scene():
+    e = gym.make(ENV_ID, map="town", render_mode="rgb_array")
+    e.reset(seed=0)
+    scene = e.unwrapped.scene
+    bodies = scene.client.getNumBodies()
+    frame = e.render()
+    assert frame.ndim == 3 and frame.shape[0] == 240 and frame.dtype == np.uint8
+    for s in range(3):
+        e.reset(seed=s)
+    assert e.unwrapped.scene is scene and scene.client.getNumBodies() == bodies
+    e.close()
+
+
+def test_async_vector_env_with_two_envs():
+    # spawn, not fork: a child forked from a process that holds an EGL context
+    # (every test above) inherits its locks and can hang.
+    # "module:id" makes gymnasium import the registering module in the worker.
+    envs = gym.vector.AsyncVectorEnv([lambda: gym.make("driving.envs:" + ENV_ID, map="loop")] * 2,
+                                     context="spawn")
+    obs, _ = envs.reset(seed=[0, 1])
+    assert obs.shape == (2, 120, 160, 3)
+    obs, r, term, trunc, _ = envs.step(np.full((2, 2), 0.3, np.float32))
+    assert obs.shape == (2, 120, 160, 3) and r.shape == (2,)
+    envs.close()
+
+
+def test_other_observation_size():
+    e = gym.make(ENV_ID, map="loop", obs_height=60, obs_width=80)
+    obs, _ = e.reset(seed=0)
+    assert obs.shape == (60, 80, 3)
+    e.close()
+
+
+def test_envs_in_one_process_do_not_blank_each_other():
+    """Dropping one EGL env must not blank another (the GL context is per process)."""
+    a = gym.make(ENV_ID, map="loop")
+    a.reset(seed=0)
+    b = gym.make(ENV_ID, map="town")
+    ref, _ = b.reset(seed=0)
+    a.close()
+    del a
+    obs, _ = b.reset(seed=0)
+    assert obs.mean() > 50 and np.abs(obs.astype(int) - ref).mean() < 1.0
+    b.close()
