@@ -15,7 +15,7 @@ $(BIN)/python:
 install: $(BIN)/python
 	./scripts/system_deps.sh
 	$(BIN)/pip install -q "$(TORCH)"
-	$(BIN)/pip install -q -e ".[dev]"
+	$(BIN)/pip install -q -e ".[dev,cluster]"
 
 drive: install
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/python scripts/drive.py

@@ -23,6 +23,7 @@ import random
 import time
 from collections import defaultdict
 from pathlib import Path
+
 import numpy as np
 import torch
 from hydra.utils import instantiate

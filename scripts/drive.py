@@ -37,7 +37,7 @@ def main(cfg: DictConfig) -> None:
     video.init(env, "drive")
     total, dists, steps = 0.0, [], 0
     with logging_redirect_tqdm():
-        for steps in tqdm(range(1, int(cfg.steps) + 1), desc="drive", unit="step"):
+        for steps in tqdm(range(1, int(cfg.steps) + 1), desc="drive", unit="step"):  # noqa: B007
             obs, reward, terminated, truncated, info = env.step(controller.act(env))
             video.record(env)
             total += reward

@@ -60,7 +60,7 @@ def test_time_limit_truncates_at_500():
     e = gym.make(ENV_ID, map="loop")
     e.reset(seed=0)
     still = np.zeros(2, np.float32)
-    for k in range(500):
+    for k in range(500):  # noqa: B007 - read after the loop
         _, _, term, trunc, _ = e.step(still)
         assert not term
         if trunc:

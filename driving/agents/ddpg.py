@@ -15,7 +15,6 @@ from typing import Any, Protocol
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 from driving.agents.networks import build_networks
@@ -114,30 +113,36 @@ class DDPGAgent:
         return action[0] if single else action
 
     # -- learning -------------------------------------------------------------------------
-    def update(self, batch: Batch) -> dict[str, float]:
-        self._train_mode(True)
-        obs = torch.as_tensor(batch.obs, device=self.device)
-        next_obs = torch.as_tensor(batch.next_obs, device=self.device)
-        action = (torch.as_tensor(batch.action, device=self.device) - self._action_mid) / self._action_scale
-        reward = torch.as_tensor(batch.reward, device=self.device, dtype=torch.float32).view(-1, 1)
-        # Bootstrap through truncation (time limits), never through termination.
-        not_done = 1.0 - torch.as_tensor(batch.terminated, device=self.device,
-                                         dtype=torch.float32).view(-1, 1)
-
-        with torch.no_grad(), self._autocast():
+    @torch.no_grad()
+    def target_q(self, reward: torch.Tensor, next_obs: torch.Tensor,
+                 terminated: torch.Tensor) -> torch.Tensor:
+        """r + discount * Q'(s', a'), bootstrapping through truncation (time limits)
+        and never through termination. Shapes (B, 1)."""
+        with self._autocast():
             next_features = self.encoder_target(next_obs)
             next_action = self.actor_target(next_features)
             if self.policy_noise > 0:
                 noise = (torch.randn_like(next_action) * self.policy_noise).clamp(
                     -self.noise_clip, self.noise_clip)
                 next_action = (next_action + noise).clamp(-1, 1)
-            next_q = torch.stack(self.critic_target(next_features, next_action)).min(0).values
-            target_q = reward + self.discount * not_done * next_q.float()
+            next_q = self.critic_target(next_features, next_action).min(dim=0).values
+        return reward + self.discount * (1.0 - terminated) * next_q.float()
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        self._train_mode(True)
+        obs = torch.as_tensor(batch.obs, device=self.device)
+        next_obs = torch.as_tensor(batch.next_obs, device=self.device)
+        action = (torch.as_tensor(batch.action, device=self.device) - self._action_mid) / self._action_scale
+        reward = torch.as_tensor(batch.reward, device=self.device, dtype=torch.float32).view(-1, 1)
+        terminated = torch.as_tensor(batch.terminated, device=self.device,
+                                     dtype=torch.float32).view(-1, 1)
+        target_q = self.target_q(reward, next_obs, terminated)
 
         with self._autocast():
             features = self.encoder(obs)
             qs = self.critic(features, action)
-        critic_loss = sum(F.mse_loss(q.float(), target_q) for q in qs)
+        # The sum over Qs of each one's mean squared TD error.
+        critic_loss = (qs.float() - target_q).square().mean(dim=(1, 2)).sum()
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
@@ -147,12 +152,15 @@ class DDPGAgent:
         if self.num_updates % self.policy_delay == 0:
             # Shared: detached features. Separate: raw observations, and the critic's own
             # encoder runs without grad (the actor's gradient does not need it).
+            # The critic's weights get no gradient here: only the action's path is needed.
             actor_input = features.detach()
+            self.critic.requires_grad_(False)
             with self._autocast():
                 pi = self.actor(actor_input)
                 actor_loss = -self.critic.q1(actor_input, pi, detach_encoder=True).float().mean()
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
+            self.critic.requires_grad_(True)
             self.actor_opt.step()
             self._soft_update()
             metrics["actor_loss"] = actor_loss.detach()

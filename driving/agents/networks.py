@@ -13,6 +13,7 @@ dummy forward pass, so any input size that the convolutions accept works.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -146,53 +147,101 @@ class Actor(nn.Module):
         return torch.tanh(self.head(self.dropout(self.encoder(obs))))
 
 
-class QNetwork(nn.Module):
-    """Q(s, a): the state branch and (optionally) an action branch join, then an MLP.
+class EnsembleLinear(nn.Module):
+    """`num` independent linear layers run as one batched matmul: (num, B, in) -> (num, B, out).
 
-    gym-duckietown's baseline: features -> 256, concatenate the raw action,
-    -> 128 -> 1. The paper's modified critic adds a fully connected layer on the
-    action before it joins (`action_hidden`). With no state branch this is the
-    TD3 paper's MLP critic: concat(s, a) -> 400 -> 300 -> 1.
+    Initialised as nn.Linear is, member by member. `members` picks a slice of them.
     """
 
-    def __init__(self, encoder: nn.Module, action_dim: int, state_hidden: Sequence[int],
-                 joint_hidden: Sequence[int], action_hidden: Sequence[int] = (),
-                 dropout: float = 0.0, activation: str = "relu"):
+    def __init__(self, num: int, in_features: int, out_features: int):
         super().__init__()
-        self.encoder = encoder
-        self.dropout = nn.Dropout(dropout) if dropout > 0 else nn.Identity()
-        self.state_net = mlp(encoder.out_dim, state_hidden, None, activation)
-        self.action_net = mlp(action_dim, action_hidden, None, activation)
-        joint_in = (state_hidden[-1] if state_hidden else encoder.out_dim) + (
-            action_hidden[-1] if action_hidden else action_dim
-        )
-        self.joint = mlp(joint_in, joint_hidden, 1, activation)
+        self.weight = nn.Parameter(torch.empty(num, in_features, out_features))
+        self.bias = nn.Parameter(torch.empty(num, 1, out_features))
+        bound = 1.0 / math.sqrt(in_features)
+        nn.init.uniform_(self.weight, -bound, bound)
+        nn.init.uniform_(self.bias, -bound, bound)
 
-    def forward(self, obs: torch.Tensor, action: torch.Tensor,
-                detach_encoder: bool = False) -> torch.Tensor:
-        if detach_encoder:
-            with torch.no_grad():
-                features = self.encoder(obs)
-        else:
-            features = self.encoder(obs)
-        state = self.state_net(self.dropout(features))
-        return self.joint(torch.cat([state, self.action_net(action)], dim=-1))
+    def forward(self, x: torch.Tensor, members: slice = slice(None)) -> torch.Tensor:
+        if members == slice(None):
+            # No slice op: its backward would zero and copy a full-size gradient.
+            return torch.baddbmm(self.bias, x, self.weight)
+        return torch.baddbmm(self.bias[members], x, self.weight[members])
+
+
+class EnsembleMLP(nn.Module):
+    """`mlp`, for `num` members at once."""
+
+    def __init__(self, num: int, in_dim: int, hidden: Sequence[int], out_dim: int | None,
+                 activation: str):
+        super().__init__()
+        widths = [in_dim, *hidden] + ([out_dim] if out_dim is not None else [])
+        self.layers = nn.ModuleList(
+            EnsembleLinear(num, a, b) for a, b in zip(widths[:-1], widths[1:], strict=True))
+        self.act = _activation(activation)
+        self.last_activated = out_dim is None
+
+    def forward(self, x: torch.Tensor, members: slice = slice(None)) -> torch.Tensor:
+        for index, layer in enumerate(self.layers):
+            x = layer(x, members)
+            if self.last_activated or index < len(self.layers) - 1:
+                x = self.act(x)
+        return x
 
 
 class Critic(nn.Module):
-    """`num_q` independent Q networks (1 for DDPG, 2 for TD3's twin critics)."""
+    """`num_q` Q functions (1 for DDPG, 2 for TD3's twin critics), evaluated together.
 
-    def __init__(self, q_networks: Sequence[QNetwork]):
+    Each Q: its state features and (optionally) an action branch join, then an MLP.
+    gym-duckietown's baseline: features -> 256, concatenate the raw action, -> 128 -> 1.
+    The paper's modified critic adds a fully connected layer on the action before it
+    joins (`action_hidden`). With no state branch this is the TD3 paper's MLP critic:
+    concat(s, a) -> 400 -> 300 -> 1. The heads of all Qs are batched matmuls
+    (`EnsembleLinear`): one op per layer instead of one per layer and Q.
+    `encoders` holds one encoder per Q (each Q its own CNN) or a single one whose
+    features all Qs read.
+    """
+
+    def __init__(self, encoders: Sequence[nn.Module], num_q: int, action_dim: int,
+                 state_hidden: Sequence[int], joint_hidden: Sequence[int],
+                 action_hidden: Sequence[int] = (), dropout: float = 0.0,
+                 activation: str = "relu"):
         super().__init__()
-        self.qs = nn.ModuleList(q_networks)
+        if len(encoders) not in (1, num_q):
+            raise ValueError(f"critic: {len(encoders)} encoders for {num_q} Q functions")
+        self.num_q = num_q
+        self.encoders = nn.ModuleList(encoders)
+        feature_dim = encoders[0].out_dim
+        self.dropout = nn.Dropout(dropout) if dropout > 0 else nn.Identity()
+        self.state_net = EnsembleMLP(num_q, feature_dim, state_hidden, None, activation)
+        self.action_net = EnsembleMLP(num_q, action_dim, action_hidden, None, activation)
+        joint_in = (state_hidden[-1] if state_hidden else feature_dim) + (
+            action_hidden[-1] if action_hidden else action_dim)
+        self.joint = EnsembleMLP(num_q, joint_in, joint_hidden, 1, activation)
 
-    def forward(self, obs: torch.Tensor, action: torch.Tensor,
-                detach_encoder: bool = False) -> list[torch.Tensor]:
-        return [q(obs, action, detach_encoder) for q in self.qs]
+    def _features(self, obs: torch.Tensor, members: slice) -> torch.Tensor:
+        if len(self.encoders) == 1:
+            features = self.encoders[0](obs)
+            n = len(range(self.num_q)[members])
+            return features.unsqueeze(0).expand(n, *features.shape)
+        return torch.stack([encoder(obs) for encoder in self.encoders[members]])
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor, detach_encoder: bool = False,
+                members: slice = slice(None)) -> torch.Tensor:
+        """Q values, shape (number of members, B, 1)."""
+        if detach_encoder:
+            with torch.no_grad():
+                features = self._features(obs, members)
+        else:
+            features = self._features(obs, members)
+        state = self.state_net(self.dropout(features), members)
+        action = self.action_net(action.unsqueeze(0).expand(state.shape[0], *action.shape),
+                                 members)
+        return self.joint(torch.cat([state, action.to(state.dtype)], dim=-1), members)
 
     def q1(self, obs: torch.Tensor, action: torch.Tensor,
            detach_encoder: bool = False) -> torch.Tensor:
-        return self.qs[0](obs, action, detach_encoder)
+        """The first Q alone (the actor's objective), shape (B, 1)."""
+        return self.forward(obs, action, detach_encoder, members=slice(0, 1))[0]
 
 
 def build_networks(obs_kind: str, obs_shape: Sequence[int], action_dim: int, num_q: int,
@@ -230,9 +279,10 @@ def build_networks(obs_kind: str, obs_shape: Sequence[int], action_dim: int, num
     # Without a shared encoder, observations pass through to each network's own.
     encoder = shared if shared is not None else nn.Identity()
     actor = Actor(head_encoder(), action_dim, actor_hidden, dropout, activation)
-    critic = Critic([
-        QNetwork(head_encoder(), action_dim, state_hidden, joint_hidden, action_layers,
-                 dropout, activation)
-        for _ in range(num_q)
-    ])
+    # Features that all Qs share (a shared CNN, or vectors, whose encoder has no
+    # weights) need one encoder, not one per Q.
+    one_input = shared is not None or obs_kind == "vector"
+    encoders = [head_encoder()] if one_input else [head_encoder() for _ in range(num_q)]
+    critic = Critic(encoders, num_q, action_dim, state_hidden, joint_hidden, action_layers,
+                    dropout, activation)
     return encoder, actor, critic

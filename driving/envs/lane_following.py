@@ -19,7 +19,13 @@ from gymnasium import spaces
 
 from driving.sim.camera import CameraParams
 from driving.sim.collision import boxes_overlap, proximity_penalty
-from driving.sim.robot import RobotParams, RobotState, footprint_corners, integrate, wheel_velocities
+from driving.sim.robot import (
+    RobotParams,
+    RobotState,
+    footprint_corners,
+    integrate,
+    wheel_velocities,
+)
 from driving.sim.scene import RenderParams, Scene
 from driving.world.lanes import LanePose, geometry
 from driving.world.map import Map, load_map

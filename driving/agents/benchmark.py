@@ -1,0 +1,149 @@
+"""How fast TD3 updates: `python scripts/benchmark.py agent` (the lead's dispatcher) calls `run`.
+
+Gradient updates per second on random batches (no env, no replay sampling), for
+- pixels at 120 x 160: batch 64 and 256; separate (the paper's) and shared
+  encoders; fp32 and bf16 autocast; channels_last off and on;
+- 480-dim vectors (the paper's encoded state): batch 64 and 256, fp32 and bf16;
+plus replay bytes per transition. /proc/loadavg is logged beside every figure,
+since the machine is shared and a loaded core halves a rate.
+Targets, as ratios: shared + bf16 + channels_last >= 3x the paper-faithful fp32
+rate, and vector TD3 >= 150 updates/s at batch 256.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from driving.agents.td3 import TD3Agent
+from driving.replay import Batch, ReplayBuffer
+
+PIXEL_SHAPE = (120, 160, 3)
+VECTOR_DIM = 480
+
+
+def _loadavg() -> list[float] | None:
+    try:
+        with open("/proc/loadavg") as f:
+            return [float(x) for x in f.read().split()[:3]]
+    except OSError:
+        return None
+
+
+def _batch(obs_shape: tuple[int, ...], size: int, seed: int = 0) -> Batch:
+    rng = np.random.default_rng(seed)
+    if len(obs_shape) == 3:
+        obs = rng.integers(0, 256, (size, *obs_shape), dtype=np.uint8)
+        next_obs = rng.integers(0, 256, (size, *obs_shape), dtype=np.uint8)
+    else:
+        obs = rng.standard_normal((size, *obs_shape), dtype=np.float32)
+        next_obs = rng.standard_normal((size, *obs_shape), dtype=np.float32)
+    return Batch(obs, rng.uniform(-1, 1, (size, 2)).astype(np.float32),
+                 rng.standard_normal(size).astype(np.float32), next_obs,
+                 (rng.random(size) < 0.01).astype(np.float32))
+
+
+def measure(obs_shape: tuple[int, ...], obs_kind: str, batch_size: int, warmup: int,
+            min_updates: int, min_seconds: float, windows: int = 1, device: str = "cpu",
+            **agent_kwargs: Any) -> dict[str, Any]:
+    """Updates/s of one TD3 configuration: the median (and best) of `windows` timed
+    windows, each of at least `min_updates` updates and `min_seconds`. Updates go in
+    pairs, so each window holds as many actor updates as policy_delay 2 makes."""
+    torch.manual_seed(0)
+    agent = TD3Agent(obs_shape, obs_kind, [0.0, -1.0], [1.0, 1.0], device=device,
+                     batch_size=batch_size, **agent_kwargs)
+    batch = _batch(obs_shape, batch_size)
+    for _ in range(warmup):
+        agent.update(batch)
+    load_before = _loadavg()
+    rates, total = [], 0
+    for _ in range(windows):
+        updates, start = 0, time.perf_counter()
+        while updates < min_updates or time.perf_counter() - start < min_seconds:
+            agent.update(batch)
+            agent.update(batch)
+            updates += 2
+        rates.append(updates / (time.perf_counter() - start))
+        total += updates
+    return {
+        "obs": obs_kind, "batch_size": batch_size, **agent_kwargs,
+        "updates": total, "updates_per_s": round(statistics.median(rates), 3),
+        "updates_per_s_best": round(max(rates), 3),
+        "loadavg_before": load_before, "loadavg_after": _loadavg(),
+    }
+
+
+def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
+        num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
+        vector_batches: tuple[int, ...] = (64, 256)) -> dict[str, Any]:
+    """Measure, write the JSON to `out_path` (when given) and return it."""
+    torch.set_num_threads(num_threads or os.cpu_count() or 1)
+    pixels = []
+    for batch_size in pixel_batches:
+        for shared in (False, True):
+            for bf16 in (False, True):
+                for channels_last in (False, True):
+                    pixels.append(measure(
+                        PIXEL_SHAPE, "pixels", batch_size, warmup=1, min_updates=2,
+                        min_seconds=1.0, device=device, shared_encoder=shared, bf16=bf16,
+                        channels_last=channels_last, dropout=0.5))
+                    print(json.dumps(pixels[-1]), flush=True)
+    vectors = []
+    for batch_size in vector_batches:
+        for bf16 in (False, True):
+            vectors.append(measure((VECTOR_DIM,), "vector", batch_size, warmup=10,
+                                   min_updates=10, min_seconds=0.5, windows=5, device=device,
+                                   bf16=bf16))
+            print(json.dumps(vectors[-1]), flush=True)
+
+    def rate(rows: list[dict], **match: Any) -> float:
+        return next(r["updates_per_s"] for r in rows
+                    if all(r.get(k) == v for k, v in match.items()))
+
+    ratios = {
+        f"pixels_batch{b}_shared_bf16_cl_over_separate_fp32":
+            round(rate(pixels, batch_size=b, shared_encoder=True, bf16=True, channels_last=True)
+                  / rate(pixels, batch_size=b, shared_encoder=False, bf16=False,
+                         channels_last=False), 3)
+        for b in pixel_batches
+    }
+    result = {
+        "what": "TD3 gradient updates per second on random batches (no env, no sampling)",
+        "machine": {"processor": platform.processor() or platform.machine(),
+                    "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
+                    "torch": torch.__version__, "device": device},
+        "pixels": pixels,
+        "vector": vectors,
+        "ratios": ratios,
+        "targets": {
+            "shared_bf16_cl_over_separate_fp32_at_least": 3.0,
+            "vector_batch256_updates_per_s_at_least": 150.0,
+            "vector_batch256_best_updates_per_s":
+                max((r["updates_per_s"] for r in vectors if r["batch_size"] == 256), default=None),
+        },
+        "replay_bytes_per_transition": {
+            "pixels_120x160": ReplayBuffer.bytes_per_slot(PIXEL_SHAPE, np.uint8, 2),
+            f"vector_{VECTOR_DIM}": ReplayBuffer.bytes_per_slot((VECTOR_DIM,), np.float32, 2),
+            "pixels_120x160_capacity_100000_GB":
+                ReplayBuffer.bytes_needed(PIXEL_SHAPE, np.uint8, 2, 100_000) / 1e9,
+        },
+    }
+    if out_path is not None:
+        out_path = Path(out_path)
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        out_path.write_text(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    import sys
+
+    run(sys.argv[1] if len(sys.argv) > 1 else "benchmark_agent.json")

@@ -1,0 +1,163 @@
+"""Compare training runs: a Markdown table and eval-reward curves (the paper's window-5 smoothing)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+DRIVING_KEYS = (
+    "lane_distance_m/mean", "tiles_visited/mean", "laps/mean", "mean_abs_lateral_m/mean",
+    "mean_abs_heading_rad/mean", "collided/mean", "off_road/mean", "mean_abs_omega/mean",
+    "net_displacement_per_step_m/mean", "survival_time_s/mean",
+)
+
+
+@dataclass
+class Run:
+    path: Path
+    overrides: list[str]
+    evals: list[dict]
+    wall_time_s: float | None
+    train_steps: int = 0
+    extra: dict = field(default_factory=dict)
+
+    common: tuple[str, ...] = ()
+
+    @property
+    def label(self) -> str:
+        """The run's config diff from the other runs, without the seed (seeds share a label)."""
+        keep = [o for o in self.overrides if o not in self.common
+                and not o.startswith(("seed=", "hydra.", "train.num_threads"))]
+        return " ".join(keep) or "(common settings)"
+
+    @property
+    def seed(self) -> str:
+        return next((o.split("=", 1)[1] for o in self.overrides if o.startswith("seed=")), "0")
+
+
+def _read_jsonl(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    rows = []
+    for k, line in enumerate(path.read_text().splitlines()):
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}: line {k + 1} is not JSON ({e.msg})") from None
+    return rows
+
+
+def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
+    """Every folder under `roots` (runs or sweep folders) that holds an eval.jsonl."""
+    runs = []
+    for root in roots:
+        root = Path(root)
+        if not root.exists():
+            raise FileNotFoundError(f"compare_runs: {root} does not exist")
+        for ev in sorted(root.rglob("eval.jsonl")):
+            folder = ev.parent
+            ov_path = folder / ".hydra" / "overrides.yaml"
+            overrides = yaml.safe_load(ov_path.read_text()) if ov_path.exists() else []
+            evals = _read_jsonl(ev)
+            train = _read_jsonl(folder / "train.jsonl")
+            start = (folder / ".hydra" / "config.yaml")
+            wall = ev.stat().st_mtime - start.stat().st_mtime if start.exists() else None
+            steps = int(train[-1].get("step", 0)) if train else (int(evals[-1]["step"]) if evals else 0)
+            runs.append(Run(folder, [str(o) for o in overrides or []], evals, wall, steps))
+    if len(runs) > 1:
+        common = set(runs[0].overrides).intersection(*(set(r.overrides) for r in runs[1:]))
+        for r in runs:
+            r.common = tuple(sorted(common))
+    return runs
+
+
+def smooth(values: np.ndarray, window: int = 5) -> np.ndarray:
+    """Running average over the last `window` points (the paper's smoothing)."""
+    out = np.empty_like(values, dtype=np.float64)
+    for k in range(len(values)):
+        out[k] = np.mean(values[max(0, k - window + 1):k + 1])
+    return out
+
+
+def _fmt(v) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3g}" if abs(v) < 1000 else f"{v:.0f}"
+    return str(v)
+
+
+def markdown_table(runs: list[Run]) -> str:
+    present = [k for k in DRIVING_KEYS if any(k in (r.evals[-1] if r.evals else {}) for r in runs)]
+    head = ["run", "seed", "steps", "wall time (min)", "final eval reward"] + [k.replace("/mean", "") for k in present]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in sorted(runs, key=lambda r: (r.label, r.seed)):
+        last = r.evals[-1] if r.evals else {}
+        row = [f"`{r.label}`", r.seed, str(r.train_steps),
+               _fmt(r.wall_time_s / 60 if r.wall_time_s is not None else None),
+               _fmt(last.get("episode_reward"))] + [_fmt(last.get(k)) for k in present]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = "") -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups: dict[str, list[Run]] = {}
+    for r in runs:
+        if r.evals:
+            groups.setdefault(r.label, []).append(r)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for label, rs in sorted(groups.items()):
+        steps = sorted({int(e["step"]) for r in rs for e in r.evals})
+        curves = []
+        for r in rs:
+            s = np.array([e["step"] for e in r.evals], dtype=float)
+            v = smooth(np.array([e["episode_reward"] for e in r.evals], dtype=float), window)
+            curves.append(np.interp(steps, s, v, right=np.nan))
+        c = np.array(curves)
+        mean = np.nanmean(c, axis=0)
+        ax.plot(steps, mean, label=f"{label} (n={len(rs)})")
+        if len(rs) > 1:
+            ax.fill_between(steps, np.nanmin(c, axis=0), np.nanmax(c, axis=0), alpha=0.2)
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel(f"eval reward (running mean, window {window})")
+    ax.set_title(title or "evaluation reward")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    tmp = out_png.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, out_png)
+
+
+def write_report(roots: list, out_dir: str | os.PathLike, title: str = "Run comparison",
+                 window: int = 5, notes: str = "") -> Path:
+    runs = find_runs(roots)
+    if not runs:
+        raise ValueError(f"compare_runs: no eval.jsonl under {', '.join(map(str, roots))}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    png = out / "eval_reward.png"
+    plot_curves(runs, png, window, title)
+    common = " ".join(f"`{o}`" for o in runs[0].common) or "none"
+    text = (f"# {title}\n\n{notes}\n\nSettings shared by every run: {common}\n\n"
+            f"{markdown_table(runs)}\n\n![eval reward]({png.name})\n")
+    md = out / "report.md"
+    tmp = md.with_suffix(".md.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, md)
+    return md

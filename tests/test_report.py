@@ -1,0 +1,62 @@
+"""The comparison report on fixture logs: table rows, config diffs, smoothing, plot."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from driving.report import find_runs, smooth, write_report
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def fake_run(folder: Path, overrides: list[str], rewards: list[float], extra: dict | None = None):
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
+    (folder / ".hydra" / "config.yaml").write_text("seed: 0\n")
+    lines = [json.dumps({"step": 1000 * (k + 1), "episode_reward": r, **(extra or {})})
+             for k, r in enumerate(rewards)]
+    (folder / "eval.jsonl").write_text("\n".join(lines) + "\n")
+    (folder / "train.jsonl").write_text(json.dumps({"step": 1000 * len(rewards)}) + "\n")
+
+
+def test_smooth_is_the_running_mean_of_five():
+    v = np.arange(10, dtype=float)
+    s = smooth(v, 5)
+    assert s[0] == 0 and s[2] == 1 and s[4] == 2 and s[9] == 7
+
+
+def test_report_rows_and_diffs(tmp_path):
+    sweep = tmp_path / "sweep"
+    for k, (algo, seed) in enumerate([("ddpg", 0), ("ddpg", 1), ("td3", 0)]):
+        fake_run(sweep / str(k), [f"algo={algo}", f"seed={seed}", "reward.beta=10"],
+                 [-100.0, -50.0, float(10 * k)], {"lane_distance_m/mean": 3.5, "laps/mean": 1.0})
+    runs = find_runs([sweep])
+    assert len(runs) == 3 and {r.label for r in runs} == {"algo=ddpg", "algo=td3"}
+    md = write_report([sweep], tmp_path / "out", title="t")
+    text = md.read_text()
+    assert "`reward.beta=10`" in text  # shared settings listed once
+    assert "| `algo=td3` | 0 | 3000 |" in text and "| 20 | 3.5 | 1 |" in text
+    assert (tmp_path / "out" / "eval_reward.png").stat().st_size > 1000
+
+
+def test_bad_log_line_names_the_file(tmp_path):
+    fake_run(tmp_path / "r", ["seed=0"], [1.0])
+    with open(tmp_path / "r" / "eval.jsonl", "a") as f:
+        f.write("{not json\n")
+    with pytest.raises(ValueError, match=r"eval.jsonl: line 2 is not JSON"):
+        find_runs([tmp_path])
+
+
+def test_compare_runs_script(tmp_path):
+    fake_run(tmp_path / "runs" / "a", ["seed=0"], [1.0, 2.0])
+    out = tmp_path / "out"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"),
+                    f"runs=[{tmp_path / 'runs'}]", f"out={out}"], check=True, cwd=tmp_path)
+    assert (out / "report.md").exists() and (out / "eval_reward.png").exists()
