@@ -1,10 +1,12 @@
 # python scripts/train.py algo=td3 obs=pixels reward=lane
 # Each run writes into its Hydra run folder (see driving/workspace.py).
+# env comes after the groups an env config may override (Hydra reads a defaults
+# list from the end: an `override` in env/*.yaml reaches only groups listed before env).
 defaults:
-  - env: lane_following
   - algo: td3
   - obs: pixels
   - reward: lane
+  - env: lane_following
   - logger: offline
   - _self_
 

@@ -91,6 +91,7 @@ class Workspace:
         self.last_eval = math.nan
         self.best_eval = -math.inf
         self.last_eval_step = -1
+        self.last_save_step = -1
         resume_step = None
         if cfg.train.resume:
             if self.checkpoint_path.exists():
@@ -177,7 +178,8 @@ class Workspace:
 
         if self.last_eval_step != self.step:
             self.evaluate()
-        self.save()
+        if self.last_save_step != self.step:
+            self.save()
         self.close()
         return self.last_eval
 
@@ -247,6 +249,7 @@ class Workspace:
             "config": self.config,
         }
         path = checkpoint.save(self.checkpoint_path, payload)
+        self.last_save_step = self.step
         if self.cfg.replay.save:
             checkpoint.save(self.replay_path, self.replay.state_dict())
         log.info("checkpoint at step %d: %s", self.step, path)

@@ -1,6 +1,7 @@
 # gymnasium's Pendulum-v1: the check that the algorithms learn at all.
 defaults:
-  - override /obs: vector
+  # Networks follow the observation space; this keeps the logged config honest.
+  - override /obs@_global_.obs: vector
 
 id: Pendulum-v1
 kwargs: {}

@@ -1,0 +1,212 @@
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from driving import checkpoint
+from driving.agents import DDPGAgent, TD3Agent
+from driving.agents.networks import EnsembleLinear, PaperCNN, build_networks, obs_kind
+from driving.replay import Batch
+
+torch.set_num_threads(1)
+
+SMALL_IMAGE = (60, 80, 3)
+
+
+def linear_widths(module: nn.Module) -> list[tuple[int, ...]]:
+    """(in, out) of each nn.Linear; (members, in, out) of each EnsembleLinear."""
+    return [(m.in_features, m.out_features) if isinstance(m, nn.Linear) else tuple(m.weight.shape)
+            for m in module.modules() if isinstance(m, nn.Linear | EnsembleLinear)]
+
+
+def random_batch(obs_shape, size=8, terminated=None, seed=0) -> Batch:
+    rng = np.random.default_rng(seed)
+    if len(obs_shape) == 3:
+        obs = rng.integers(0, 256, (size, *obs_shape), dtype=np.uint8)
+        next_obs = rng.integers(0, 256, (size, *obs_shape), dtype=np.uint8)
+    else:
+        obs = rng.standard_normal((size, *obs_shape)).astype(np.float32)
+        next_obs = rng.standard_normal((size, *obs_shape)).astype(np.float32)
+    if terminated is None:
+        terminated = np.zeros(size, np.float32)
+    return Batch(obs, rng.uniform(-1, 1, (size, 2)).astype(np.float32),
+                 rng.standard_normal(size).astype(np.float32), next_obs, terminated)
+
+
+def test_paper_cnn_flattens_120x160_to_4032_and_takes_any_size():
+    assert PaperCNN((120, 160, 3)).out_dim == 4032
+    cnn = PaperCNN(SMALL_IMAGE)
+    out = cnn(torch.randint(0, 256, (2, *SMALL_IMAGE), dtype=torch.uint8))
+    assert out.shape == (2, cnn.out_dim)
+    # The dummy pass leaves the BatchNorm statistics alone.
+    bn = next(m for m in PaperCNN((120, 160, 3)).modules() if isinstance(m, nn.BatchNorm2d))
+    assert int(bn.num_batches_tracked) == 0 and torch.all(bn.running_mean == 0)
+    with pytest.raises(ValueError, match="too small"):
+        PaperCNN((32, 32, 3))
+
+
+def test_heads_match_the_paper():
+    _, actor, critic = build_networks("pixels", (120, 160, 3), 2, num_q=1)
+    assert linear_widths(actor) == [(4032, 512), (512, 2)]
+    assert linear_widths(critic) == [(1, 4032, 256), (1, 258, 128), (1, 128, 1)]
+    _, _, modified = build_networks("pixels", (120, 160, 3), 2, num_q=1, modified_critic=True,
+                                    action_hidden=64)
+    assert linear_widths(modified) == [(1, 4032, 256), (1, 2, 64), (1, 320, 128), (1, 128, 1)]
+    _, actor, critic = build_networks("vector", (480,), 2, num_q=2)
+    assert linear_widths(actor) == [(480, 400), (400, 300), (300, 2)]
+    assert linear_widths(critic) == [(2, 482, 400), (2, 400, 300), (2, 300, 1)]
+    assert obs_kind((120, 160, 3), np.uint8) == "pixels"
+    assert obs_kind((480,), np.float32) == "vector"
+    with pytest.raises(ValueError):
+        obs_kind((4, 4), np.float32)
+
+
+def test_separate_encoders_are_separate_and_shared_is_one():
+    encoder, actor, critic = build_networks("pixels", SMALL_IMAGE, 2, num_q=2)
+    cnns = [actor.encoder, *critic.encoders]
+    assert len({id(m) for m in cnns}) == 3 and all(isinstance(m, PaperCNN) for m in cnns)
+    assert not list(encoder.parameters())
+    encoder, actor, critic = build_networks("pixels", SMALL_IMAGE, 2, num_q=2,
+                                            shared_encoder=True)
+    assert isinstance(encoder, PaperCNN)
+    assert sum(isinstance(m, PaperCNN) for m in (*actor.modules(), *critic.modules())) == 0
+
+
+@pytest.mark.parametrize("cls", [DDPGAgent, TD3Agent])
+def test_act_respects_the_action_bounds(cls):
+    agent = cls((3,), "vector", [0.0, -2.0], [1.0, 2.0], exploration_noise=5.0)
+    obs = np.random.default_rng(0).standard_normal((64, 3)).astype(np.float32)
+    for explore in (False, True):
+        actions = agent.act(obs, explore=explore)
+        assert actions.shape == (64, 2) and actions.dtype == np.float32
+        assert np.all(actions >= [0, -2]) and np.all(actions <= [1, 2])
+    assert agent.act(obs[0], explore=True).shape == (2,)
+    np.testing.assert_array_equal(agent.act(obs, explore=False), agent.act(obs, explore=False))
+
+
+def test_target_bootstraps_through_truncation_not_termination():
+    agent = DDPGAgent((3,), "vector", [-1.0, -1.0], [1.0, 1.0], discount=0.9)
+    with torch.no_grad():  # Q'(s', a') = 5 everywhere
+        for p in agent.critic_target.parameters():
+            p.zero_()
+        agent.critic_target.joint.layers[-1].bias.fill_(5.0)
+    reward = torch.tensor([[1.0], [1.0]])
+    next_obs = torch.randn(2, 3)
+    # A truncated transition is stored with terminated = 0: it bootstraps.
+    terminated = torch.tensor([[1.0], [0.0]])
+    target = agent.target_q(reward, next_obs, terminated)
+    torch.testing.assert_close(target, torch.tensor([[1.0], [1.0 + 0.9 * 5.0]]))
+
+
+def test_td3_target_takes_the_smaller_critic():
+    agent = TD3Agent((3,), "vector", [-1.0, -1.0], [1.0, 1.0], discount=0.5)
+    with torch.no_grad():
+        for p in agent.critic_target.parameters():
+            p.zero_()
+        agent.critic_target.joint.layers[-1].bias[0].fill_(4.0)
+        agent.critic_target.joint.layers[-1].bias[1].fill_(-2.0)
+    target = agent.target_q(torch.zeros(1, 1), torch.randn(1, 3), torch.zeros(1, 1))
+    torch.testing.assert_close(target, torch.tensor([[-1.0]]))
+
+
+def params(module: nn.Module) -> list[torch.Tensor]:
+    return [p.detach().clone() for p in module.parameters()]
+
+
+def same(a: list[torch.Tensor], b: list[torch.Tensor]) -> bool:
+    return all(torch.equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_td3_delays_the_actor_and_the_targets():
+    agent = TD3Agent((3,), "vector", [-1.0, -1.0], [1.0, 1.0])
+    batch = random_batch((3,))
+    actor, actor_target, critic_target = (params(agent.actor), params(agent.actor_target),
+                                          params(agent.critic_target))
+    critic = params(agent.critic)
+    first = agent.update(batch)
+    assert "actor_loss" not in first and {"critic_loss", "q"} <= set(first)
+    assert not same(critic, params(agent.critic))
+    assert same(actor, params(agent.actor))
+    assert same(actor_target, params(agent.actor_target))
+    assert same(critic_target, params(agent.critic_target))
+    second = agent.update(batch)
+    assert "actor_loss" in second
+    assert not same(actor, params(agent.actor))
+    assert not same(actor_target, params(agent.actor_target))
+    assert not same(critic_target, params(agent.critic_target))
+    assert agent.num_updates == 2
+    assert all(isinstance(v, float) for v in second.values())
+
+
+def test_ddpg_updates_actor_every_step():
+    agent = DDPGAgent((3,), "vector", [-1.0, -1.0], [1.0, 1.0])
+    assert "actor_loss" in agent.update(random_batch((3,)))
+
+
+def test_shared_encoder_is_trained_by_the_critic_only():
+    # With the critic frozen (lr 0) an update moves the actor but not the shared CNN.
+    agent = TD3Agent(SMALL_IMAGE, "pixels", [0.0, 0.0], [1.0, 1.0], shared_encoder=True,
+                     policy_delay=1, critic_lr=0.0)
+    conv = [p for n, p in agent.encoder.named_parameters() if "running" not in n]
+    before, actor = [p.detach().clone() for p in conv], params(agent.actor)
+    agent.update(random_batch(SMALL_IMAGE))
+    assert same(before, [p.detach() for p in conv])
+    assert not same(actor, params(agent.actor))
+    actor_ids = {id(p) for p in agent.actor_opt.param_groups[0]["params"]}
+    assert not actor_ids & {id(p) for p in agent.encoder.parameters()}
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_pixel_update_bf16_channels_last(shared):
+    agent = TD3Agent(SMALL_IMAGE, "pixels", [0.0, -1.0], [1.0, 1.0], shared_encoder=shared,
+                     bf16=True, channels_last=True, dropout=0.5, modified_critic=True)
+    batch = random_batch(SMALL_IMAGE, terminated=np.array([0, 1] * 4, np.float32))
+    for _ in range(2):
+        metrics = agent.update(batch)
+    assert all(np.isfinite(v) for v in metrics.values())
+    action = agent.act(batch.obs[0], explore=False)
+    assert action.shape == (2,) and 0 <= action[0] <= 1
+
+
+def test_state_dict_round_trip(tmp_path):
+    kwargs = dict(obs_shape=SMALL_IMAGE, obs_kind="pixels", action_low=[0.0, -1.0],
+                  action_high=[1.0, 1.0])
+    agent = TD3Agent(**kwargs)
+    for _ in range(2):
+        agent.update(random_batch(SMALL_IMAGE))
+    path = checkpoint.save(tmp_path / "agent.pt", {"agent": agent.state_dict()})
+    other = TD3Agent(**kwargs)
+    other.load_state_dict(checkpoint.load(path)["agent"])
+    assert other.num_updates == 2
+    obs = random_batch(SMALL_IMAGE).obs
+    np.testing.assert_array_equal(agent.act(obs, explore=False), other.act(obs, explore=False))
+    # Both go on identically (same optimiser states, same targets, same noise).
+    batch = random_batch(SMALL_IMAGE, seed=1)
+    torch.manual_seed(0)
+    a = agent.update(batch)
+    torch.manual_seed(0)
+    b = other.update(batch)
+    assert a == pytest.approx(b)
+
+
+def test_ensemble_critic_equals_separate_q_functions():
+    _, _, critic = build_networks("vector", (5,), 2, num_q=2)
+    obs, action = torch.randn(7, 5), torch.rand(7, 2)
+    qs = critic(obs, action)
+    assert qs.shape == (2, 7, 1)
+    torch.testing.assert_close(critic.q1(obs, action), qs[0])
+    for k in range(2):  # member k is an ordinary MLP on concat(s, a)
+        x = torch.cat([obs, action], -1)
+        for index, layer in enumerate(critic.joint.layers):
+            x = x @ layer.weight[k] + layer.bias[k]
+            x = torch.relu(x) if index < len(critic.joint.layers) - 1 else x
+        torch.testing.assert_close(qs[k], x)
+
+
+def test_benchmark_measure_reports_rate_and_load():
+    from driving.agents.benchmark import measure
+
+    row = measure((8,), "vector", 4, warmup=1, min_updates=2, min_seconds=0.0, windows=2,
+                  bf16=True)
+    assert row["updates"] == 4 and row["updates_per_s"] > 0 and row["bf16"] is True
+    assert "loadavg_before" in row and "loadavg_after" in row

@@ -1,0 +1,176 @@
+"""End to end: the workspace trains, evaluates, records, checkpoints and resumes."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+from hydra import compose, initialize_config_dir
+
+from driving.checkpoint import CheckpointError
+from driving.workspace import Workspace, set_global_state
+
+os.environ["WANDB_MODE"] = "disabled"
+ROOT = Path(__file__).resolve().parents[1]
+DUMMY_ID = "duckdrive_test/DummyImage-v0"
+
+
+class DummyImageEnv(gym.Env):
+    """A dot that the action moves across a small image; reward for staying near the centre."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(self, render_mode=None, height=60, width=80):
+        self.render_mode = render_mode
+        self.height, self.width = height, width
+        self.observation_space = spaces.Box(0, 255, (height, width, 3), np.uint8)
+        self.action_space = spaces.Box(np.array([0.0, -1.0], np.float32),
+                                       np.array([1.0, 1.0], np.float32))
+        self.pos = np.zeros(2)
+
+    def _obs(self) -> np.ndarray:
+        img = np.zeros((self.height, self.width, 3), np.uint8)
+        row = int((self.pos[0] + 1) / 2 * (self.height - 4))
+        col = int((self.pos[1] + 1) / 2 * (self.width - 4))
+        img[row:row + 4, col:col + 4] = 255
+        return img
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.pos = self.np_random.uniform(-0.5, 0.5, 2)
+        return self._obs(), {}
+
+    def step(self, action):
+        self.pos = self.pos + 0.1 * (np.asarray(action, float) - [0.5, 0.0])
+        off = bool(np.any(np.abs(self.pos) > 1.0))
+        self.pos = np.clip(self.pos, -1, 1)
+        centre = -float(np.abs(self.pos).sum())
+        terms = {"centre": centre, "off": -10.0 * off}
+        return self._obs(), centre - 10.0 * off, off, False, {"reward_terms": terms}
+
+    def render(self):
+        return self._obs()
+
+
+if DUMMY_ID not in gym.registry:
+    gym.register(id=DUMMY_ID, entry_point=DummyImageEnv, max_episode_steps=40)
+
+
+def config(*overrides: str):
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        return compose("train", overrides=["env=pendulum", "train.num_threads=1",
+                                           "train.progress=false", "logger=none", *overrides])
+
+
+def read(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+PIXELS = (f"env.id={DUMMY_ID}", "obs=pixels", "env.max_episode_steps=40", "algo.batch_size=8",
+          "train.start_steps=30", "eval.every=50", "eval.episodes=2", "checkpoint.every=50")
+
+
+def test_pixels_train_checkpoint_resume(tmp_path):
+    ws = Workspace(config(*PIXELS, "train.total_steps=100", "eval.video=true"), run_dir=tmp_path)
+    assert ws.cfg.algo.obs_kind == "pixels"
+    assert ws.train() == pytest.approx(read(tmp_path / "eval.jsonl")[-1]["episode_reward"])
+    train_rows, eval_rows = read(tmp_path / "train.jsonl"), read(tmp_path / "eval.jsonl")
+    assert [r["step"] for r in eval_rows] == [50, 100]
+    assert {"episode_reward", "episode_length", "reward_terms/centre", "critic_loss", "q",
+            "updates_per_s", "env_steps_per_s"} <= set(train_rows[-1])
+    assert "reward_terms/off" in eval_rows[0]
+    videos = sorted((tmp_path / "videos").glob("*.mp4"))
+    assert [v.name for v in videos] == ["step_00000050.mp4", "step_00000100.mp4"]
+    assert videos[0].stat().st_size > 0
+    state = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)
+    assert state["step"] == 100 and state["config"]["algo"]["obs_shape"] == [60, 80, 3]
+    updates = state["agent"]["num_updates"]
+
+    ws = Workspace(config(*PIXELS, "train.total_steps=150", "eval.video=false",
+                          "train.resume=true"), run_dir=tmp_path)
+    assert ws.step == 100 and ws.agent.num_updates == updates
+    ws.train()
+    steps = [r["step"] for r in read(tmp_path / "eval.jsonl")]
+    assert steps == [50, 100, 150]
+    train_steps = [r["step"] for r in read(tmp_path / "train.jsonl")]
+    assert train_steps == sorted(set(train_steps)) and train_steps[-1] <= 150
+    assert torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)["step"] == 150
+
+
+def test_vector_resume_with_replay_and_rng(tmp_path):
+    overrides = ("algo=ddpg", "algo.batch_size=16", "train.start_steps=50", "eval.every=100",
+                 "eval.episodes=1", "eval.video=false", "checkpoint.every=100", "replay.save=true")
+    ws = Workspace(config(*overrides, "train.total_steps=200"), run_dir=tmp_path)
+    assert ws.cfg.obs.kind == "vector" and ws.cfg.algo.obs_kind == "vector"
+    ws.train()
+    filled = len(ws.replay)
+    torch_rng = torch.get_rng_state()
+    ws = Workspace(config(*overrides, "train.total_steps=300", "train.resume=true"),
+                   run_dir=tmp_path)
+    assert len(ws.replay) == filled and ws.step == 200
+    assert torch.equal(torch.get_rng_state(), torch_rng)
+    ws.train()
+    assert [r["step"] for r in read(tmp_path / "eval.jsonl")] == [100, 200, 300]
+
+
+def test_resume_without_checkpoint_starts_afresh(tmp_path):
+    ws = Workspace(config("train.resume=true", "train.total_steps=10", "eval.video=false"),
+                   run_dir=tmp_path)
+    assert ws.step == 0
+    ws.close()
+
+
+def test_corrupt_checkpoint_names_the_file(tmp_path):
+    path = tmp_path / "checkpoints" / "latest.pt"
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="latest.pt"):
+        Workspace(config("train.resume=true", "eval.video=false"), run_dir=tmp_path)
+
+
+def test_global_state_is_reset_per_job():
+    set_global_state(3, 1)
+    a = torch.rand(3)
+    set_global_state(3, 2)
+    assert torch.get_num_threads() == 2
+    torch.testing.assert_close(a, torch.rand(3))
+    torch.set_num_threads(1)
+
+
+def test_modified_configs_and_replay_sizes():
+    assert config().replay.capacity == 10_000
+    cfg = config("algo=td3_modified")
+    assert cfg.replay.capacity == 100_000 and cfg.algo.modified_critic
+    assert cfg.algo._target_ == "driving.agents.td3.TD3Agent"
+    assert config("algo=ddpg_modified").algo._target_ == "driving.agents.ddpg.DDPGAgent"
+    assert config("obs=pixels").obs.kind == "pixels"
+
+
+def test_train_script(tmp_path):
+    env = dict(os.environ, WANDB_MODE="disabled", OMP_NUM_THREADS="1")
+    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "env=pendulum", "algo=td3",
+           "train.total_steps=120", "train.start_steps=60", "eval.every=120", "eval.episodes=1",
+           "eval.video=false", "train.num_threads=1", "train.progress=false",
+           f"hydra.run.dir={tmp_path}"]
+    subprocess.run(cmd, check=True, env=env, cwd=tmp_path, capture_output=True, timeout=120)
+    assert read(tmp_path / "eval.jsonl")[0]["step"] == 120
+    assert (tmp_path / "checkpoints" / "latest.pt").exists()
+    assert (tmp_path / ".hydra" / "config.yaml").exists()
+
+
+def test_same_seed_same_run(tmp_path):
+    overrides = ("algo.batch_size=16", "train.start_steps=100", "train.total_steps=400",
+                 "eval.every=400", "eval.episodes=1", "eval.video=false", "seed=7")
+    keys = ("step", "episode_reward", "critic_loss", "q", "actor_loss")
+    rows = []
+    for name in ("a", "b"):
+        Workspace(config(*overrides), run_dir=tmp_path / name).train()
+        rows.append([{k: r.get(k) for k in keys} for r in read(tmp_path / name / "train.jsonl")]
+                    + read(tmp_path / name / "eval.jsonl"))
+    assert rows[0] == rows[1]
