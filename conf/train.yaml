@@ -8,6 +8,9 @@ defaults:
   - reward: lane
   - env: lane_following
   - logger: offline
+  # --multirun fans out through joblib by default (parallel local jobs, one
+  # torch thread each); hydra/launcher=submitit_slurm|submitit_local|ray for clusters.
+  - override hydra/launcher: joblib
   - _self_
 
 seed: 0
@@ -46,3 +49,18 @@ checkpoint:
 replay:
   # Also write checkpoints/replay.pt (large: about 5.8 GB at 100,000 frames of 120 x 160).
   save: false
+
+hydra:
+  run:
+    dir: outputs/train/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [seed, train.total_steps, eval.every, eval.episodes]
+  # The joblib launcher runs n_jobs=-1 (one job per core) by default; each job is
+  # its own process, so torch threads, RNGs and pybullet clients never leak
+  # between jobs. Set hydra.launcher.n_jobs=N to change it.

@@ -72,9 +72,12 @@ def start_poses(env, n: int, seed: int) -> list[tuple[float, float, float]]:
     return [env.unwrapped.sample_pose(rng) for _ in range(n)]
 
 
-def run_episode(env, policy: Policy, pose, seed: int, on_step=None) -> EpisodeMetrics:
-    """One episode from `pose`; `on_step(env, info, reward)` is called after each step (videos)."""
+def run_episode(env, policy: Policy, pose, seed: int, on_step=None, on_reset=None) -> EpisodeMetrics:
+    """One episode from `pose`; `on_reset()` runs after the reset and `on_step(env, info,
+    reward)` after each step (videos)."""
     obs, info = env.reset(seed=seed, options={"pose": pose})
+    if on_reset is not None:
+        on_reset()
     if hasattr(policy, "reset"):
         policy.reset()
     base = env.unwrapped
@@ -138,9 +141,8 @@ def evaluate(env, policy: Policy, episodes: int = 5, seed: int = 0, poses=None,
     poses = poses if poses is not None else start_poses(env, episodes, seed)
     results = []
     for k, pose in enumerate(poses[:episodes]):
-        if on_episode_start is not None:
-            on_episode_start(k)
-        results.append(run_episode(env, policy, pose, seed + k, on_step))
+        start = (lambda k=k: on_episode_start(k)) if on_episode_start is not None else None
+        results.append(run_episode(env, policy, pose, seed + k, on_step, start))
     return EvalResult(results)
 
 

@@ -52,6 +52,16 @@ def _episode_seed(seed: int, stream: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, stream, index]).generate_state(1)[0])
 
 
+def _sweep_threads() -> int | None:
+    """One torch thread per job in a multirun (jobs run side by side); None otherwise."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
+        return 1
+    return None
+
+
 def set_global_state(seed: int, num_threads: int | None) -> None:
     """Per job: multirun jobs share one process, so nothing may leak between them."""
     torch.set_num_threads(int(num_threads) if num_threads else os.cpu_count() or 1)
@@ -69,7 +79,7 @@ class Workspace:
         self.replay_path = self.run_dir / "checkpoints" / "replay.pt"
         if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
             raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
-        set_global_state(cfg.seed, cfg.train.num_threads)
+        set_global_state(cfg.seed, cfg.train.num_threads or _sweep_threads())
 
         self.env = make_env(cfg.env, cfg.get("reward"), cfg.obs)
         self.eval_env = make_env(cfg.env, cfg.get("reward"), cfg.obs,
@@ -92,6 +102,7 @@ class Workspace:
         self.best_eval = -math.inf
         self.last_eval_step = -1
         self.last_save_step = -1
+        self._eval_poses = None  # fixed start poses of the lane world, drawn once
         resume_step = None
         if cfg.train.resume:
             if self.checkpoint_path.exists():
@@ -189,8 +200,15 @@ class Workspace:
         return obs
 
     def evaluate(self) -> dict[str, float]:
-        """eval.episodes episodes without exploration noise, on fixed reset seeds."""
+        """eval.episodes episodes without exploration noise, on fixed reset seeds.
+
+        On the lane world the episodes start from fixed seeded poses and the
+        record carries the driving metrics of driving/evaluate.py (lane
+        distance, laps, deviation, collisions, spinning) beside the reward.
+        """
         cfg = self.cfg.eval
+        if hasattr(self.eval_env.unwrapped, "sample_pose"):
+            return self._evaluate_driving()
         returns, lengths, ended = [], [], []
         terms: dict[str, list[float]] = defaultdict(list)
         video_path = None
@@ -214,6 +232,43 @@ class Workspace:
             ended.append(float(terminated))
             for name, value in episode_terms.items():
                 terms[name].append(value)
+        metrics = {
+            "episode_length": float(np.mean(lengths)),
+            "terminated": float(np.mean(ended)),
+            **{f"reward_terms/{k}": float(np.mean(v)) for k, v in terms.items()},
+        }
+        return self._log_eval(returns, metrics, video_path)
+
+    def _evaluate_driving(self) -> dict[str, float]:
+        from driving import evaluate as ev
+
+        cfg = self.cfg.eval
+        if self._eval_poses is None:
+            self._eval_poses = ev.start_poses(self.eval_env, int(cfg.episodes), int(self.cfg.seed) + 10_000)
+        current = {"index": 0}
+
+        def on_start(index: int) -> None:
+            current["index"] = index
+            self.video.init(self.eval_env, f"step_{self.step:08d}", enabled=index == 0)
+
+        def on_step(env, info, reward) -> None:
+            if current["index"] == 0:
+                self.video.record(env)
+
+        result = ev.evaluate(self.eval_env, lambda obs: self.agent.act(obs, explore=False),
+                             episodes=int(cfg.episodes), seed=_episode_seed(self.cfg.seed, 1, 0) % 2**31,
+                             poses=self._eval_poses, on_step=on_step, on_episode_start=on_start)
+        video_path = self.video.save()
+        summary = result.summary()
+        returns = [e.reward for e in result.episodes]
+        metrics = {k: v for k, v in summary.items() if not k.startswith(("reward/", "episodes", "term/"))}
+        metrics["episode_length"] = summary["steps/mean"]
+        metrics["terminated"] = float(np.mean([e.collided or e.off_road for e in result.episodes]))
+        metrics.update({f"reward_terms/{k.split('/')[1]}": v for k, v in summary.items()
+                        if k.startswith("term/")})
+        return self._log_eval(returns, metrics, video_path)
+
+    def _log_eval(self, returns: list[float], metrics: dict, video_path) -> dict[str, float]:
         self.last_eval = float(np.mean(returns))
         self.best_eval = max(self.best_eval, self.last_eval)
         self.last_eval_step = self.step
@@ -222,10 +277,8 @@ class Workspace:
             "episode_reward_std": float(np.std(returns)),
             "episode_reward_min": float(np.min(returns)),
             "episode_reward_max": float(np.max(returns)),
-            "episode_length": float(np.mean(lengths)),
-            "terminated": float(np.mean(ended)),
             "best_episode_reward": self.best_eval,
-            **{f"reward_terms/{k}": float(np.mean(v)) for k, v in terms.items()},
+            **metrics,
         }
         if video_path is not None:
             metrics["video"] = str(video_path.relative_to(self.run_dir))

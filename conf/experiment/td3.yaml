@@ -1,0 +1,28 @@
+# @package _global_
+# TD3 (section 3.4) with the modified architecture of section 3.3.1 (wheel torques,
+# action layer in the critic, 100,000-frame replay, low dropout), the lane reward.
+# Budget as ddpg_baseline (paper: 300,000 steps).
+defaults:
+  - override /algo: td3_modified
+  - override /obs: pixels
+  - override /reward: lane
+  - override /env: lane_following
+
+env:
+  kwargs:
+    map: large_loop
+    action_mode: wheels
+algo:
+  shared_encoder: true
+  bf16: true
+  channels_last: true
+replay:
+  capacity: 100000
+train:
+  total_steps: 4000
+  start_steps: 1000
+eval:
+  every: 1000
+  episodes: 5
+checkpoint:
+  every: 2000
