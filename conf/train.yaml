@@ -55,12 +55,11 @@ hydra:
     dir: outputs/train/${now:%Y-%m-%d}/${now:%H-%M-%S}
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
-    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+    # Job folders are numbered (paths stay usable as command-line values); each
+    # job's .hydra/overrides.yaml says what it changed, which compare_runs reads.
+    subdir: ${hydra.job.num}
   job:
     chdir: false
-    config:
-      override_dirname:
-        exclude_keys: [seed, train.total_steps, eval.every, eval.episodes]
   # The joblib launcher runs n_jobs=-1 (one job per core) by default; each job is
   # its own process, so torch threads, RNGs and pybullet clients never leak
   # between jobs. Set hydra.launcher.n_jobs=N to change it.

@@ -54,10 +54,22 @@ def _sweep(tmp_path, launcher_args):
     return runs
 
 
-def test_tiny_sweep_through_joblib(tmp_path):
-    runs = _sweep(tmp_path, [])  # joblib is the default launcher
-    names = sorted(r.name for r in runs)
-    assert "reward.beta=5" in names[0] + names[1] and "reward.beta=20" in names[0] + names[1]
+def test_tiny_sweep_through_joblib_then_video_and_report(tmp_path):
+    runs = _sweep(tmp_path / "sweep", [])  # joblib is the default launcher
+    overrides = " ".join((r / ".hydra" / "overrides.yaml").read_text() for r in runs)
+    assert "reward.beta=5" in overrides and "reward.beta=20" in overrides
+    # The sweep's results are where the comparison script finds them.
+    out = tmp_path / "report"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"),
+                    f"runs=[{tmp_path / 'sweep'}]", f"out={out}"], check=True, cwd=ROOT)
+    text = (out / "report.md").read_text()
+    assert "`reward.beta=5`" in text and "`reward.beta=20`" in text and "lane_distance_m" in text
+    # A video of a trained checkpoint.
+    vid = tmp_path / "video"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "render_video.py"),
+                    f"checkpoint={runs[0] / 'checkpoints' / 'latest.pt'}", "episodes=1", f"out={vid}"],
+                   check=True, cwd=ROOT, env={**os.environ, "WANDB_MODE": "disabled"})
+    assert (vid / "episode_00.mp4").stat().st_size > 1000 and (vid / "metrics.json").exists()
 
 
 def test_tiny_sweep_through_submitit_local(tmp_path):

@@ -2,7 +2,7 @@
 # The paper's baseline (section 3.2, gym-duckietown's DDPG): velocity/steering
 # actions, a 10,000-frame replay, dropout 0.5 between CNN and heads, the lane reward.
 # Budget: the paper trained 300,000 steps (over 24 h on its hardware); this
-# preset's default fits this 2-core CPU (about 10 min): train.total_steps=300000 for the paper's.
+# preset's default fits this 2-core CPU (about 10-15 min on a busy machine): train.total_steps=300000 for the paper's.
 # CPU choice: one shared CNN with bf16 + channels_last (8x the paper-faithful update
 # rate here); algo.shared_encoder=false algo.bf16=false algo.channels_last=false is the
 # paper-faithful network (about 1 update/s on this CPU).
@@ -24,7 +24,7 @@ algo:
 replay:
   capacity: 10000
 train:
-  total_steps: 4000
+  total_steps: 3000
   start_steps: 1000
 eval:
   every: 1000

@@ -19,7 +19,7 @@ algo:
 replay:
   capacity: 100000
 train:
-  total_steps: 4000
+  total_steps: 3000
   start_steps: 1000
 eval:
   every: 1000

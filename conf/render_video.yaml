@@ -1,0 +1,25 @@
+# python scripts/render_video.py checkpoint=/abs/run/checkpoints/latest.pt
+# python scripts/render_video.py checkpoint=controller       # the scripted PD expert
+defaults:
+  - env: lane_following
+  - obs: pixels
+  - reward: lane
+  - _self_
+
+checkpoint: ???      # a training checkpoint (its env/obs/reward config is used), or "controller"
+episodes: 3
+seed: 0              # start poses: the evaluator's fixed, seeded poses
+map: null            # override the map the checkpoint was trained on
+out: outputs/videos/${now:%Y-%m-%d_%H-%M-%S}
+fps: 30
+gif: true            # also a short, downscaled GIF of the first episode (for READMEs)
+gif_frames: 100
+gif_scale: 0.4
+controller:
+  _target_: driving.controllers.LaneFollowingController
+  speed: 0.5
+hydra:
+  run:
+    dir: ${out}
+  job:
+    chdir: false
