@@ -13,8 +13,9 @@ import pickle
 import random
 import tempfile
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 import torch
@@ -24,13 +25,17 @@ class CheckpointError(RuntimeError):
     """A checkpoint that cannot be read."""
 
 
-def save(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
+def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) -> Path:
+    """Call write(f) on a temporary file beside `path`, fsync, then rename it over `path`.
+
+    A crash or a full disk leaves the previous file intact, never a half-written one.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
-            torch.save(payload, f)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -39,6 +44,15 @@ def save(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+def write_text(path: str | os.PathLike, text: str) -> Path:
+    """Atomically write a text file (result files, reports, manifests)."""
+    return atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def save(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
+    return atomic_write(path, lambda f: torch.save(payload, f))
 
 
 def load(path: str | os.PathLike, map_location: str | torch.device = "cpu") -> dict[str, Any]:

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from driving.checkpoint import write_text
+
 DRIVING_KEYS = (
     "lane_distance_m/mean", "tiles_visited/mean", "laps/mean", "mean_abs_lateral_m/mean",
     "mean_abs_heading_rad/mean", "collided/mean", "off_road/mean", "mean_abs_omega/mean",
@@ -156,8 +158,4 @@ def write_report(roots: list, out_dir: str | os.PathLike, title: str = "Run comp
     common = " ".join(f"`{o}`" for o in runs[0].common) or "none"
     text = (f"# {title}\n\n{notes}\n\nSettings shared by every run: {common}\n\n"
             f"{markdown_table(runs)}\n\n![eval reward]({png.name})\n")
-    md = out / "report.md"
-    tmp = md.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, md)
-    return md
+    return write_text(out / "report.md", text)

@@ -11,7 +11,6 @@ Every figure carries the /proc/loadavg read beside it: this machine is shared.
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -30,12 +29,11 @@ def main(argv: list[str]) -> None:
     out = Path(opts.pop("out", f"outputs/benchmarks/{suite}.json"))
     import importlib
 
+    from driving.checkpoint import write_text
+
     mod = importlib.import_module(SUITES[suite])
     result = mod.run(out) if suite == "agent" else mod.run(**{k: int(v) if v.isdigit() else v for k, v in opts.items()})
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(result, indent=2))
-    os.replace(tmp, out)
+    write_text(out, json.dumps(result, indent=2))
     print(json.dumps(result, indent=2))
     print(f"wrote {out}", file=sys.stderr)
 

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 from pathlib import Path
 
 import cv2
@@ -20,6 +19,7 @@ from omegaconf import DictConfig
 from tqdm.auto import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
+from driving.checkpoint import write_text
 from driving.envs.factory import make_env
 from driving.video import VideoRecorder
 
@@ -49,9 +49,7 @@ def main(cfg: DictConfig) -> None:
                "mean_abs_lane_dist_m": float(np.mean(dists)), "terminated": bool(terminated),
                "collided": bool(info["collided"]), "off_road": bool(info["off_road"]),
                "map": str(cfg.env.kwargs.map), "video": str(path), "camera_png": str(out / "camera.png")}
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2))
-    os.replace(tmp, out / "summary.json")
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
     log.info("drove %d steps, %.2f m along the lane, return %.1f -> %s", steps,
              summary["lane_progress_m"], total, out)
     env.close()

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -93,9 +92,8 @@ def main(cfg: DictConfig) -> None:
                  k, metrics.steps, metrics.reward, metrics.lane_distance_m, metrics.laps, path)
         if gif_frames:
             imageio.mimsave(out / "episode_00.gif", gif_frames, duration=1000 * 2 / int(cfg.fps), loop=0)
-    tmp = out / "metrics.json.tmp"
-    tmp.write_text(json.dumps({"checkpoint": str(cfg.checkpoint), "episodes": results}, indent=2))
-    os.replace(tmp, out / "metrics.json")
+    ckpt.write_text(out / "metrics.json",
+                    json.dumps({"checkpoint": str(cfg.checkpoint), "episodes": results}, indent=2))
     env.close()
 
 
