@@ -4,6 +4,7 @@ out: outputs/compare
 title: Run comparison
 notes: ""        # free text placed above the table (budgets, commands)
 window: 5        # running-average window of the reward curves (the paper's)
+reference: null  # controller: add the scripted PD expert, evaluated like the first run
 hydra:
   run:
     dir: ${out}/.hydra_compare

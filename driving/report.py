@@ -73,7 +73,7 @@ def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
             train = _read_jsonl(folder / "train.jsonl")
             start = (folder / ".hydra" / "config.yaml")
             wall = ev.stat().st_mtime - start.stat().st_mtime if start.exists() else None
-            steps = int(train[-1].get("step", 0)) if train else (int(evals[-1]["step"]) if evals else 0)
+            steps = max([int(r.get("step", 0)) for r in train[-1:] + evals[-1:]] or [0])
             runs.append(Run(folder, [str(o) for o in overrides or []], evals, wall, steps))
     if len(runs) > 1:
         common = set(runs[0].overrides).intersection(*(set(r.overrides) for r in runs[1:]))
@@ -119,7 +119,7 @@ def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = ""
 
     groups: dict[str, list[Run]] = {}
     for r in runs:
-        if r.evals:
+        if r.evals and all("step" in e for e in r.evals):
             groups.setdefault(r.label, []).append(r)
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for label, rs in sorted(groups.items()):
@@ -146,8 +146,31 @@ def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = ""
     os.replace(tmp, out_png)
 
 
+def controller_reference(run: Run, speed: float = 0.5) -> dict:
+    """Evaluate the scripted PD expert exactly as `run` was evaluated (env, reward, start poses)."""
+    from omegaconf import OmegaConf
+
+    from driving.controllers import LaneFollowingController
+    from driving.envs.factory import make_env
+    from driving.evaluate import ControllerPolicy, evaluate, start_poses
+
+    cfg = OmegaConf.load(run.path / ".hydra" / "config.yaml")
+    obs = {"kind": "pixels", "height": cfg.obs.get("height", 120), "width": cfg.obs.get("width", 160)}
+    env = make_env(cfg.env, cfg.get("reward"), obs)
+    try:
+        episodes = int(cfg.eval.episodes)
+        poses = start_poses(env, episodes, int(cfg.seed) + 10_000)
+        result = evaluate(env, ControllerPolicy(env, LaneFollowingController(speed=speed)),
+                          episodes=episodes, poses=poses)
+    finally:
+        env.close()
+    summary = result.summary()
+    summary["episode_reward"] = summary["reward/mean"]
+    return summary
+
+
 def write_report(roots: list, out_dir: str | os.PathLike, title: str = "Run comparison",
-                 window: int = 5, notes: str = "") -> Path:
+                 window: int = 5, notes: str = "", reference: str | None = None) -> Path:
     runs = find_runs(roots)
     if not runs:
         raise ValueError(f"compare_runs: no eval.jsonl under {', '.join(map(str, roots))}")
@@ -155,6 +178,12 @@ def write_report(roots: list, out_dir: str | os.PathLike, title: str = "Run comp
     out.mkdir(parents=True, exist_ok=True)
     png = out / "eval_reward.png"
     plot_curves(runs, png, window, title)
+    if reference == "controller":
+        # One reference row per distinct env/reward setting would be ideal; the
+        # first run's setting is used, which is every run's in a sweep over agents.
+        ref = controller_reference(runs[0])
+        runs.append(Run(runs[0].path, ["PD controller (reference)"], [ref], None, 0,
+                        common=runs[0].common))
     common = " ".join(f"`{o}`" for o in runs[0].common) or "none"
     text = (f"# {title}\n\n{notes}\n\nSettings shared by every run: {common}\n\n"
             f"{markdown_table(runs)}\n\n![eval reward]({png.name})\n")

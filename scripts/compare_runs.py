@@ -18,7 +18,7 @@ log = logging.getLogger("compare_runs")
 @hydra.main(config_path="../conf", config_name="compare", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     runs = list(cfg.runs) if not isinstance(cfg.runs, str) else [cfg.runs]
-    md = write_report(runs, cfg.out, cfg.title, int(cfg.window), cfg.notes)
+    md = write_report(runs, cfg.out, cfg.title, int(cfg.window), cfg.notes, cfg.reference)
     log.info("wrote %s", md)
 
 
