@@ -1,0 +1,79 @@
+"""Autoencoder speed: pretraining images/s and `encode` frames/s, fp32 vs bf16 x channels_last.
+
+    python scripts/benchmark.py autoencoder
+    python scripts/benchmark.py autoencoder threads=2 batch_size=128
+
+Random uint8 frames (speed does not depend on content). Every figure carries
+/proc/loadavg read right after it, and the bf16 / channels_last variants are
+also given as ratios to fp32 measured in the same run: the machine is shared, so
+absolute numbers drift with the load while same-run ratios mostly do not.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from typing import Any
+
+import numpy as np
+import torch
+
+from autoencoder.model import ConvAutoencoder
+from autoencoder.pretrain import train_step
+
+VARIANTS = {"fp32": (False, False), "fp32_channels_last": (False, True),
+            "bf16": (True, False), "bf16_channels_last": (True, True)}
+
+
+def _loadavg() -> str:
+    try:
+        with open("/proc/loadavg") as f:
+            return " ".join(f.read().split()[:3])
+    except OSError:
+        return "n/a"
+
+
+def _rate(fn, items: int, repeats: int) -> float:
+    fn()  # warm-up: one-time kernel selection and allocation
+    start = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return items * repeats / (time.perf_counter() - start)
+
+
+def run(threads: int = 1, batch_size: int = 64, train_steps: int = 4, encode_batch: int = 256,
+        encode_repeats: int = 3, single_repeats: int = 200, height: int = 120,
+        width: int = 160) -> dict[str, Any]:
+    torch.set_num_threads(int(threads))
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    shape = (height, width, 3)
+    frames = torch.from_numpy(rng.integers(0, 256, (batch_size, *shape), dtype=np.uint8))
+    batch = rng.integers(0, 256, (encode_batch, *shape), dtype=np.uint8)
+    single = batch[0]
+    out: dict[str, Any] = {"suite": "autoencoder", "torch": torch.__version__,
+                           "cpu": platform.processor() or platform.machine(), "threads": threads,
+                           "frame": list(shape), "train_batch": batch_size,
+                           "encode_batch": encode_batch, "pretrain_images_per_s": {},
+                           "encode_frames_per_s": {}, "encode_single_frame_per_s": {}}
+    for name, (bf16, channels_last) in VARIANTS.items():
+        model = ConvAutoencoder(shape)
+        if channels_last:
+            model = model.to(memory_format=torch.channels_last)
+        optimizer = torch.optim.Adam(model.parameters(), lr=2e-4)
+        rate = _rate(lambda m=model, o=optimizer, b=bf16, c=channels_last: train_step(m, o, frames, b, c),
+                     batch_size, train_steps)
+        out["pretrain_images_per_s"][name] = {"value": round(rate, 1), "loadavg": _loadavg()}
+        model.eval()
+        rate = _rate(lambda m=model, b=bf16, c=channels_last: m.encode(batch, bf16=b, channels_last=c),
+                     encode_batch, encode_repeats)
+        out["encode_frames_per_s"][name] = {"value": round(rate, 1), "loadavg": _loadavg()}
+        rate = _rate(lambda m=model, b=bf16, c=channels_last: m.encode(single, bf16=b, channels_last=c),
+                     1, single_repeats)
+        out["encode_single_frame_per_s"][name] = {"value": round(rate, 1), "loadavg": _loadavg()}
+    for key in ("pretrain_images_per_s", "encode_frames_per_s", "encode_single_frame_per_s"):
+        base = out[key]["fp32"]["value"]
+        out[key.replace("_per_s", "_ratio_to_fp32")] = {
+            name: round(v["value"] / base, 2) for name, v in out[key].items() if name != "fp32"}
+    out["embedding_dim"] = ConvAutoencoder(shape).embedding_dim
+    return out

@@ -1,0 +1,172 @@
+"""Frame shards: uint8 `.npz` files of camera frames with per-frame metadata.
+
+Layout of a collection folder (scripts/collect_frames.py writes it):
+
+    manifest.json             the collection's settings (a resume must match them)
+    train/shard_00000.npz     frames [N, H, W, 3] uint8, map [N] str, pose [N, 3]
+    val/shard_00004.npz       (x, y, heading), lane [N, 3] (dist, dot_dir, angle; NaN
+    ...                       off the lane), tile [N, 2] (-1 off the map), source [N]
+
+Shards are numbered across the collection and each one goes wholly to one split
+(`split_of`), so train and validation frames never come from the same stretch
+of driving. A shard is written to a temporary file and renamed into place, so a
+file named `shard_*.npz` is always complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+SPLITS = ("train", "val")
+FIELDS = ("frames", "map", "pose", "lane", "tile", "source")
+
+
+def split_of(shard: int, val_fraction: float) -> str:
+    """'val' for an evenly spread val_fraction of shard numbers (0.2: 4, 9, 14, ...)."""
+    if not 0.0 <= val_fraction < 1.0:
+        raise ValueError(f"val_fraction must be in [0, 1), got {val_fraction}")
+    return "val" if int((shard + 1) * val_fraction) > int(shard * val_fraction) else "train"
+
+
+def shard_path(root: str | os.PathLike, shard: int, val_fraction: float) -> Path:
+    return Path(root) / split_of(shard, val_fraction) / f"shard_{shard:05d}.npz"
+
+
+def write_shard(path: str | os.PathLike, **arrays: np.ndarray) -> Path:
+    """Write one shard atomically (temp file in the same folder, fsync, rename)."""
+    missing = [k for k in FIELDS if k not in arrays]
+    if missing:
+        raise ValueError(f"shard {path}: missing fields {missing}")
+    n = len(arrays["frames"])
+    if arrays["frames"].dtype != np.uint8 or arrays["frames"].ndim != 4:
+        raise ValueError(f"shard {path}: frames must be uint8 [N, H, W, C], got "
+                         f"{arrays['frames'].dtype} {arrays['frames'].shape}")
+    bad = {k: len(v) for k, v in arrays.items() if len(v) != n}
+    if bad:
+        raise ValueError(f"shard {path}: {n} frames but field lengths {bad}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            # Rendered frames compress about 5x and decompress at ~6,000 frames/s.
+            np.savez_compressed(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_shard(path: str | os.PathLike, frames: bool = True) -> dict[str, np.ndarray]:
+    """A shard's arrays (frames left out when frames=False: the metadata is small)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files if frames or k != "frames"}
+    except (OSError, ValueError, KeyError) as err:
+        raise OSError(f"frame shard {path} is unreadable ({type(err).__name__}: {err}); "
+                      "delete it and run the collector again to rewrite it") from err
+
+
+def remove_partial(root: str | os.PathLike) -> list[Path]:
+    """Delete temporary files an interrupted writer left behind; return them."""
+    left = [p for split in SPLITS for p in (Path(root) / split).glob(".shard_*.tmp")]
+    for p in left:
+        p.unlink()
+    return left
+
+
+def complete_shards(root: str | os.PathLike, val_fraction: float) -> int:
+    """How many shards, counting from 0, are complete (a collection resumes after them)."""
+    k = 0
+    while shard_path(root, k, val_fraction).is_file():
+        k += 1
+    return k
+
+
+def list_shards(root: str | os.PathLike, split: str) -> list[Path]:
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
+    return sorted((Path(root) / split).glob("shard_*.npz"))
+
+
+def write_manifest(root: str | os.PathLike, settings: dict) -> None:
+    """Record the collection's settings; a resume with other settings is an error."""
+    root = Path(root)
+    path = root / "manifest.json"
+    if path.exists():
+        old = json.loads(path.read_text())
+        diff = {k: (old.get(k), v) for k, v in settings.items() if old.get(k) != v}
+        if diff:
+            raise ValueError(f"{root} holds a collection made with other settings {diff} "
+                             "(old, new): use another out_dir or the old settings")
+        return
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(settings, indent=2))
+    os.replace(tmp, path)
+
+
+class FrameDataset(Dataset):
+    """All frames of one split in memory, uint8 (a 120 x 160 frame is 57.6 kB).
+
+    Items are uint8 tensors [H, W, C]; `__getitems__` gathers a whole batch in
+    one indexing call (a DataLoader uses it). `frames` is the whole split as one
+    uint8 tensor [N, H, W, C], for loops that index it directly.
+    """
+
+    def __init__(self, root: str | os.PathLike, split: str = "train",
+                 max_frames: int | None = None):
+        self.root = Path(root)
+        self.split = split
+        shards = list_shards(root, split)
+        if not shards:
+            raise FileNotFoundError(f"no {split} shards under {self.root / split} "
+                                    "(run scripts/collect_frames.py collect.out_dir=...)")
+        parts, meta, count = [], {k: [] for k in FIELDS if k != "frames"}, 0
+        for p in shards:
+            shard = read_shard(p)
+            take = len(shard["frames"]) if max_frames is None else min(len(shard["frames"]),
+                                                                       max_frames - count)
+            parts.append(shard["frames"][:take])
+            for k in meta:
+                meta[k].append(shard[k][:take])
+            count += take
+            if max_frames is not None and count >= max_frames:
+                break
+        shapes = {tuple(p.shape[1:]) for p in parts}
+        if len(shapes) != 1:
+            raise ValueError(f"shards under {self.root / split} have frames of several shapes {shapes}")
+        self.frames = torch.from_numpy(np.concatenate(parts))
+        self.meta = {k: np.concatenate(v) for k, v in meta.items()}
+        self.frame_shape = tuple(self.frames.shape[1:])
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def __getitem__(self, index: int) -> torch.Tensor:
+        return self.frames[index]
+
+    def __getitems__(self, indices: Sequence[int]) -> torch.Tensor:
+        return self.frames[torch.as_tensor(indices)]
+
+
+def batches(n: int, batch_size: int, generator: torch.Generator | None = None,
+            shuffle: bool = True, drop_last: bool = False) -> Iterator[torch.Tensor]:
+    """Index batches over range(n)."""
+    order = torch.randperm(n, generator=generator) if shuffle else torch.arange(n)
+    stop = n - n % batch_size if drop_last else n
+    for start in range(0, stop, batch_size):
+        yield order[start:start + batch_size]

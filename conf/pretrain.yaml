@@ -1,0 +1,45 @@
+# python scripts/pretrain_autoencoder.py pretrain.data_dir=/work/data/frames
+# The paper's autoencoder pretraining (seed 003, section 4.2): MSE, Adam at 2e-4,
+# 15 epochs. The best checkpoint (lowest validation MSE) is
+# <run dir>/checkpoints/best.pt: pass it as obs.checkpoint to scripts/train.py obs=encoded.
+defaults:
+  - logger: offline
+  - _self_
+
+seed: 0
+# cpu or cuda[:N].
+device: cpu
+
+pretrain:
+  # A folder written by scripts/collect_frames.py (train/ and val/ shards). Required.
+  data_dir: ???
+  # null: every frame of the split.
+  max_train_frames: null
+  max_val_frames: null
+  # Table 2's encoder channels (3 -> 8 -> 16 -> 16 -> 32 -> 32).
+  channels: [8, 16, 16, 32, 32]
+  epochs: 15
+  batch_size: 64
+  lr: 2.0e-4
+  # Validation runs in inference mode; larger batches are cheaper there.
+  eval_batch_size: 256
+  # bf16 autocast and channels_last (see scripts/benchmark.py autoencoder for whether they help).
+  # channels_last measured ~3x faster for fp32 training on this CPU.
+  bf16: false
+  channels_last: true
+  # torch.set_num_threads for this job; null: leave torch's default.
+  num_threads: null
+  # Validation frames in each epoch's reconstruction grid (recon/epoch_XXX.png).
+  grid_frames: 16
+  grid_columns: 8
+  # A tqdm bar with images/s.
+  progress: true
+
+logger:
+  group: autoencoder
+
+hydra:
+  run:
+    dir: outputs/pretrain/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

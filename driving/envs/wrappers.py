@@ -1,0 +1,46 @@
+"""Observation wrappers.
+
+EncodeObservation runs each camera frame through a frozen pretrained encoder
+(autoencoder.model.ConvAutoencoder, seed 003 section 3.3.2), so the agent sees
+480 floats instead of a 120 x 160 x 3 image: the replay stores 480 floats a
+frame and the agents build their MLP (400 -> 300) networks for a 1-D space.
+"""
+
+from __future__ import annotations
+
+import os
+
+import gymnasium as gym
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from autoencoder.model import load_autoencoder
+
+
+class EncodeObservation(gym.ObservationWrapper):
+    """uint8 HxWx3 frames -> float32 embeddings (embedding_dim,) by a frozen encoder."""
+
+    def __init__(self, env: gym.Env, checkpoint: str | os.PathLike, device: str = "cpu",
+                 bf16: bool = False, embedding_dim: int | None = None):
+        super().__init__(env)
+        space = env.observation_space
+        if not (isinstance(space, spaces.Box) and space.dtype == np.uint8 and len(space.shape) == 3):
+            raise ValueError(f"EncodeObservation needs HxWxC uint8 camera frames, but the env's "
+                             f"observation space is {space}")
+        if checkpoint is None or str(checkpoint) in ("", "???"):
+            raise ValueError("obs=encoded needs obs.checkpoint=/path/to/best.pt (written by "
+                             "scripts/pretrain_autoencoder.py)")
+        self.checkpoint = str(checkpoint)
+        self.device = torch.device(device)
+        self.bf16 = bool(bf16)
+        self.model = load_autoencoder(checkpoint, self.device, input_shape=space.shape)
+        self.embedding_dim = self.model.embedding_dim
+        if embedding_dim is not None and int(embedding_dim) != self.embedding_dim:
+            raise ValueError(f"autoencoder checkpoint {checkpoint} encodes {space.shape[0]} x "
+                             f"{space.shape[1]} frames into {self.embedding_dim} floats, but "
+                             f"{int(embedding_dim)} were asked for")
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.embedding_dim,), np.float32)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        return self.model.encode(observation, bf16=self.bf16)[0]

@@ -1,0 +1,270 @@
+"""The autoencoder path: model shapes, frame shards, pretraining, EncodeObservation, training."""
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from autoencoder.data import FrameDataset, complete_shards, read_shard, split_of
+from autoencoder.model import CheckpointMismatch, ConvAutoencoder, checkpoint_payload
+from autoencoder.pretrain import pretrain
+from driving import checkpoint
+from driving.checkpoint import CheckpointError
+from driving.envs.factory import make_env
+
+os.environ["WANDB_MODE"] = "disabled"
+torch.set_num_threads(1)
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ("obs.height=60", "obs.width=80")  # a quarter of the pixels: tests stay fast
+REWARDS = sorted(p.stem for p in (ROOT / "conf" / "reward").glob("*.yaml"))
+
+spec = importlib.util.spec_from_file_location("collect_frames", ROOT / "scripts" / "collect_frames.py")
+collect_frames = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(collect_frames)
+
+
+def compose_cfg(name: str, *overrides: str):
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        return compose(name, overrides=list(overrides))
+
+
+def collect_cfg(out_dir, *overrides: str):
+    return compose_cfg("collect", f"collect.out_dir={out_dir}", "collect.progress=false",
+                       "collect.maps=[loop,zigzag]", "collect.controller_fraction=0.3", *SMALL,
+                       *overrides)
+
+
+@pytest.fixture(scope="module")
+def frames_dir(tmp_path_factory):
+    """300 frames of 60 x 80 in shards of 50, every second shard validation."""
+    root = tmp_path_factory.mktemp("frames")
+    collect_frames.collect(collect_cfg(root, "collect.total_frames=300", "collect.shard_size=50",
+                                       "collect.val_fraction=0.5"))
+    return root
+
+
+def save_model(path, shape=(60, 80, 3)) -> Path:
+    torch.manual_seed(0)
+    return checkpoint.save(path, checkpoint_payload(ConvAutoencoder(shape)))
+
+
+# -- the model ---------------------------------------------------------------------------
+def test_table2_shapes():
+    model = ConvAutoencoder()
+    assert model.code_shape == (32, 3, 5) and model.embedding_dim == 480
+    x = torch.rand(2, 3, 120, 160)
+    assert model(x).shape == x.shape
+    assert model.embed(x).shape == (2, 480)
+    # Odd sizes: the unpooling restores what floor pooling dropped (7 -> 15 and so on).
+    other = ConvAutoencoder((97, 131, 3))
+    assert other.code_shape == (32, 3, 4) and other.embedding_dim == 384
+    assert other(torch.rand(1, 3, 97, 131)).shape == (1, 3, 97, 131)
+    assert ConvAutoencoder((60, 80, 3)).embedding_dim == 32 * 1 * 2
+    with pytest.raises(ValueError, match="too small"):
+        ConvAutoencoder((16, 160, 3))
+
+
+def test_encode_is_frozen_batched_and_matches_embed():
+    model = ConvAutoencoder((60, 80, 3))
+    frames = np.random.default_rng(0).integers(0, 256, (5, 60, 80, 3), dtype=np.uint8)
+    codes = model.encode(frames, batch_size=2)
+    assert codes.dtype == np.float32 and codes.shape == (5, 64)
+    assert model.training  # the mode is restored
+    np.testing.assert_allclose(codes, model.encode(frames, batch_size=256, channels_last=False),
+                               rtol=1e-5, atol=1e-6)
+    model.eval()
+    x = torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255
+    np.testing.assert_allclose(codes, model.embed(x).detach().numpy(), rtol=1e-5, atol=1e-6)
+    assert model.encode(frames[0]).shape == (1, 64)
+    as_tensor = model.encode(torch.from_numpy(frames))
+    assert isinstance(as_tensor, torch.Tensor) and not as_tensor.requires_grad
+    with pytest.raises(TypeError, match="uint8"):
+        model.encode(frames.astype(np.float32))
+    with pytest.raises(ValueError, match="60, 80, 3"):
+        model.encode(frames[:, :30])
+
+
+def test_round_trip_on_a_tiny_set():
+    """The decoder learns to rebuild 8 frames from their embeddings and unpooling indices."""
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    frames = np.zeros((8, 32, 48, 3), np.uint8)
+    for k, f in enumerate(frames):  # road-like: sky, asphalt, one bright stripe each
+        f[:10] = (110, 200, 250)
+        f[10:] = 50
+        col = int(rng.integers(4, 40))
+        f[10:, col:col + 4] = 240
+        f[10:, 2 * k:2 * k + 2] = (230, 200, 20)
+    model = ConvAutoencoder((32, 48, 3))
+    opt = torch.optim.Adam(model.parameters(), lr=1e-2)
+    x = torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255
+    first = None
+    for _ in range(150):
+        loss = torch.nn.functional.mse_loss(model(x), x)
+        first = first if first is not None else float(loss.detach())
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    model.eval()
+    with torch.no_grad():
+        final = float(torch.nn.functional.mse_loss(model(x), x))
+    assert final < 0.1 * first and final < 0.01
+    assert model.encode(frames).shape == (8, model.embedding_dim)
+
+
+# -- frame shards ------------------------------------------------------------------------
+def test_collected_shards(frames_dir):
+    assert [split_of(k, 0.5) for k in range(6)] == ["train", "val"] * 3
+    assert [split_of(k, 0.2) for k in range(10)].count("val") == 2
+    shard = read_shard(frames_dir / "val" / "shard_00001.npz")
+    assert shard["frames"].shape == (50, 60, 80, 3) and shard["frames"].dtype == np.uint8
+    assert shard["pose"].shape == (50, 3) and shard["lane"].shape == (50, 3)
+    assert set(shard["map"]) <= {"loop", "zigzag"} and set(shard["source"]) <= {"random", "controller"}
+    assert shard["frames"].std() > 10  # real pictures, not blank frames
+    train, val = FrameDataset(frames_dir, "train"), FrameDataset(frames_dir, "val")
+    assert len(train) == len(val) == 150 and train[0].shape == (60, 80, 3)
+    assert train.__getitems__([0, 3]).shape == (2, 60, 80, 3)
+
+
+def test_collection_resumes_after_interruption(tmp_path, monkeypatch):
+    settings = ("collect.total_frames=60", "collect.shard_size=20", "collect.val_fraction=0.5",
+                "collect.teleport_every=5")
+    reference = tmp_path / "reference"
+    collect_frames.collect(collect_cfg(reference, *settings, "collect.maps=[loop]"))
+
+    interrupted = tmp_path / "interrupted"
+    real_savez, calls = np.savez_compressed, []
+
+    def dies_mid_write(f, **arrays):
+        calls.append(1)
+        if len(calls) == 2:
+            f.write(b"PK\x03\x04 half a shard")
+            raise KeyboardInterrupt
+        real_savez(f, **arrays)
+
+    monkeypatch.setattr(np, "savez_compressed", dies_mid_write)
+    with pytest.raises(KeyboardInterrupt):
+        collect_frames.collect(collect_cfg(interrupted, *settings, "collect.maps=[loop]"))
+    monkeypatch.setattr(np, "savez_compressed", real_savez)
+    assert complete_shards(interrupted, 0.5) == 1
+    assert list((interrupted / "val").iterdir()) == []  # no half-written shard
+    (interrupted / "val" / ".shard_00001.abc.tmp").write_bytes(b"left by a killed run")
+
+    with pytest.raises(ValueError, match="other settings"):
+        collect_frames.collect(collect_cfg(interrupted, *settings, "collect.maps=[zigzag]"))
+    summary = collect_frames.collect(collect_cfg(interrupted, *settings, "collect.maps=[loop]"))
+    assert summary["shards"] == 3 and summary["val_shards"] == 1
+    assert not list(interrupted.glob("*/.shard_*"))
+    for k, split in enumerate(["train", "val", "train"]):
+        a = read_shard(reference / split / f"shard_{k:05d}.npz")
+        b = read_shard(interrupted / split / f"shard_{k:05d}.npz")
+        assert a.keys() == b.keys()
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key])
+
+
+# -- pretraining -------------------------------------------------------------------------
+def test_two_epoch_pretraining_lowers_the_loss(frames_dir, tmp_path):
+    cfg = compose_cfg("pretrain", f"pretrain.data_dir={frames_dir}", "pretrain.epochs=2",
+                      "pretrain.batch_size=16", "pretrain.lr=2e-3", "pretrain.progress=false",
+                      "pretrain.num_threads=1", "logger=none")
+    result = pretrain(cfg, tmp_path)
+    history = result["history"]
+    assert [h["epoch"] for h in history] == [1, 2]
+    assert history[1]["loss"] < history[0]["loss"]
+    assert history[1]["val_loss"] < history[0]["val_loss"]
+    assert result["best_val_loss"] == pytest.approx(history[1]["val_loss"])
+    evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
+    assert [row["step"] for row in evals] == [1, 2]
+    assert sorted(p.name for p in (tmp_path / "recon").iterdir()) == ["epoch_001.png",
+                                                                      "epoch_002.png"]
+    state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
+    assert state["input_shape"] == [60, 80, 3] and state["embedding_dim"] == 64
+    assert state["epoch"] == 2 and state["config"]["pretrain"]["epochs"] == 2
+
+
+# -- EncodeObservation and training on embeddings -----------------------------------------
+def encoded_env_cfg(ckpt, *overrides: str):
+    return compose_cfg("train", "env.kwargs.map=loop", "obs=encoded", f"obs.checkpoint={ckpt}",
+                       *SMALL, *overrides)
+
+
+@pytest.mark.parametrize("reward", REWARDS)
+def test_encoded_env_with_every_reward(tmp_path, reward):
+    ckpt = save_model(tmp_path / "ae.pt")
+    cfg = encoded_env_cfg(ckpt, f"reward={reward}")
+    env = make_env(cfg.env, cfg.reward, cfg.obs)
+    try:
+        assert env.observation_space.shape == (64,) and env.observation_space.dtype == np.float32
+        obs, _ = env.reset(seed=0)
+        assert obs.shape == (64,) and obs.dtype == np.float32
+        for _ in range(3):
+            obs, reward_value, *_ = env.step(env.action_space.sample())
+        assert obs.shape == (64,) and np.isfinite(obs).all() and np.isfinite(reward_value)
+    finally:
+        env.close()
+
+
+def test_encoded_checkpoint_errors(tmp_path):
+    from driving.envs.wrappers import EncodeObservation
+
+    big = save_model(tmp_path / "big.pt", (120, 160, 3))
+    cfg = encoded_env_cfg(big)
+    with pytest.raises(CheckpointMismatch, match=r"big\.pt.*120 x 160 x 3.*60 x 80 x 3"):
+        make_env(cfg.env, None, cfg.obs)
+    corrupt = tmp_path / "corrupt.pt"
+    corrupt.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match=r"corrupt\.pt"):
+        make_env(encoded_env_cfg(corrupt).env, None, encoded_env_cfg(corrupt).obs)
+    missing = tmp_path / "missing.pt"
+    with pytest.raises(CheckpointError, match=r"missing\.pt does not exist"):
+        make_env(encoded_env_cfg(missing).env, None, encoded_env_cfg(missing).obs)
+    not_ae = checkpoint.save(tmp_path / "agent.pt", {"step": 1})
+    with pytest.raises(CheckpointMismatch, match=r"agent\.pt: missing"):
+        make_env(encoded_env_cfg(not_ae).env, None, encoded_env_cfg(not_ae).obs)
+    small = save_model(tmp_path / "small.pt")
+    env = make_env(encoded_env_cfg(small, "obs.kind=pixels").env, None,
+                   encoded_env_cfg(small, "obs.kind=pixels").obs)
+    try:
+        with pytest.raises(ValueError, match=r"small\.pt.*64 floats, but 480"):
+            EncodeObservation(env, small, embedding_dim=480)
+    finally:
+        env.close()
+
+
+TINY_TRAIN = ("train.total_steps=60", "train.start_steps=30", "eval.every=60", "eval.episodes=1",
+              "eval.video=false", "env.max_episode_steps=30", "replay.capacity=100",
+              "algo.batch_size=16", "train.num_threads=1", "train.progress=false", "logger=none")
+
+
+def test_tiny_encoded_training_ddpg(tmp_path):
+    from driving.workspace import Workspace
+
+    ckpt = save_model(tmp_path / "ae.pt")
+    ws = Workspace(encoded_env_cfg(ckpt, "algo=ddpg", *TINY_TRAIN), run_dir=tmp_path / "run")
+    assert ws.cfg.algo.obs_kind == "vector" and list(ws.cfg.algo.obs_shape) == [64]
+    widths = [m.out_features for m in ws.agent.actor.modules() if isinstance(m, torch.nn.Linear)]
+    assert widths[:2] == [400, 300]
+    assert not any(isinstance(m, torch.nn.Conv2d) for m in ws.agent.actor.modules())
+    assert np.isfinite(ws.train())
+    assert len(ws.replay) == 60
+
+
+def test_tiny_encoded_training_td3_from_the_command_line(tmp_path):
+    ckpt = save_model(tmp_path / "ae.pt")
+    run_dir = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "algo=td3", "env.kwargs.map=loop",
+           "obs=encoded", f"obs.checkpoint={ckpt}", *SMALL, *TINY_TRAIN, f"hydra.run.dir={run_dir}"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "WANDB_MODE": "disabled"})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    state = torch.load(run_dir / "checkpoints" / "latest.pt", weights_only=True)
+    assert state["step"] == 60 and state["config"]["algo"]["obs_shape"] == [64]
+    assert state["config"]["algo"]["_target_"].endswith("TD3Agent")
