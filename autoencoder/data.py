@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 import torch
 from torch.utils.data import Dataset
+
+from driving.checkpoint import atomic_write, write_text
 
 SPLITS = ("train", "val")
 FIELDS = ("frames", "map", "pose", "lane", "tile", "source")
@@ -52,22 +53,8 @@ def write_shard(path: str | os.PathLike, **arrays: np.ndarray) -> Path:
     bad = {k: len(v) for k, v in arrays.items() if len(v) != n}
     if bad:
         raise ValueError(f"shard {path}: {n} frames but field lengths {bad}")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            # Rendered frames compress about 5x and decompress at ~6,000 frames/s.
-            np.savez_compressed(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    # Rendered frames compress about 5x and decompress at ~6,000 frames/s.
+    return atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
 
 
 def read_shard(path: str | os.PathLike, frames: bool = True) -> dict[str, np.ndarray]:
@@ -113,10 +100,7 @@ def write_manifest(root: str | os.PathLike, settings: dict) -> None:
             raise ValueError(f"{root} holds a collection made with other settings {diff} "
                              "(old, new): use another out_dir or the old settings")
         return
-    root.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(settings, indent=2))
-    os.replace(tmp, path)
+    write_text(path, json.dumps(settings, indent=2))
 
 
 class FrameDataset(Dataset):
