@@ -2,7 +2,7 @@
 # Seed 001: DDPG driving an e-puck-like robot to a target in a fixed arena from 8
 # proximity sensors, several robots feeding one replay ("several robots to one supervisor").
 #   python scripts/train_nav.py +experiment=nav_epuck_ddpg
-#   python scripts/evaluate_nav.py +experiment=nav_epuck_ddpg +checkpoint=RUN/checkpoints/latest.pt
+#   python scripts/evaluate_nav.py +experiment=nav_epuck_ddpg +weights=RUN/checkpoints/latest.pt
 defaults:
   - override /env: goal_navigation_epuck
   - override /reward: epuck

@@ -1,7 +1,7 @@
 # @package _global_
 # Seed 000: TD3 reaching goals in a cluttered arena from a 20-sector laser.
 #   python scripts/train_nav.py +experiment=nav_td3          (vector envs, noise decay, curriculum)
-#   python scripts/evaluate_nav.py +experiment=nav_td3 +checkpoint=RUN/checkpoints/latest.pt
+#   python scripts/evaluate_nav.py +experiment=nav_td3 +weights=RUN/checkpoints/latest.pt
 # scripts/train.py +experiment=nav_td3 trains the same env and agent with the workspace's
 # one-env loop (constant exploration noise, the env's own curriculum, no scenario evaluation).
 defaults:
@@ -27,7 +27,7 @@ replay:
   capacity: 200000
 
 train:
-  total_steps: 120000            # all robots' steps together
+  total_steps: 60000             # all robots' steps together (about 20 min here)
   start_steps: 2000
   updates_per_step: 1
   num_threads: 1
@@ -44,8 +44,8 @@ nav:
   hidden: [400, 300]             # MLP widths; seed 000 publishes [800, 600]
   noise_start: 1.0               # seed 000: expl_noise 1 decaying to 0.1
   noise_end: 0.1
-  noise_decay_steps: 60000
-  curriculum_steps: 60000        # upper goal distance grows from env.kwargs.curriculum_start to goal_distance[1]
+  noise_decay_steps: 30000
+  curriculum_steps: 30000        # upper goal distance grows from env.kwargs.curriculum_start to goal_distance[1]
   eval_every: 10000
   eval_scenarios: 20             # the learning curve
   final_scenarios: 50            # the final table

@@ -107,7 +107,9 @@ class LaneFollowingEnv(gym.Env):
             self.action_space = spaces.Box(np.array([0.0, -1.0], np.float32),
                                            np.array([1.0, 1.0], np.float32), dtype=np.float32)
         self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height)
-        objs = [o for o in self.map.objects if o.collidable and o.static]
+        # As gym-duckietown: only objects whose footprint reaches a drivable
+        # tile can be hit or crowd the robot (a house in a grass block cannot).
+        objs = [o for o in self.map.objects if o.collidable and o.static and self._on_drivable(o)]
         self._obj_boxes = [np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint)) for o in objs]
         self._obj_centres = np.array([[o.x, o.y] for o in objs]).reshape(-1, 2)
         self._obj_radii = np.array([SAFETY_RAD_MULT * max(o.footprint) / 2 for o in objs])
@@ -119,6 +121,16 @@ class LaneFollowingEnv(gym.Env):
         self._trajectory: list[tuple[float, float]] = []
         self._last: StepState | None = None
         self._topdown_base: np.ndarray | None = None
+
+    def _on_drivable(self, o) -> bool:
+        box = np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint))
+        centre = box.mean(axis=0)
+        samples = np.concatenate([box, (box + np.roll(box, 1, axis=0)) / 2, centre[None]])
+        for x, y in samples:
+            key = self.map.tile_at(float(x), float(y))
+            if key is not None and self.map.tile(*key).drivable:
+                return True
+        return False
 
     # -- poses -----------------------------------------------------------------
     def sample_pose(self, rng: np.random.Generator | None = None) -> tuple[float, float, float]:
