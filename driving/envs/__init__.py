@@ -4,6 +4,7 @@ from gymnasium.envs.registration import register, registry
 
 ENVS = {
     "duckdrive/LaneFollowing-v0": ("driving.envs.lane_following:LaneFollowingEnv", 500),
+    "duckdrive/GoalNavigation-v0": ("driving.envs.goal_navigation:GoalNavigationEnv", 500),
 }
 
 

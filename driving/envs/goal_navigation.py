@@ -1,0 +1,566 @@
+"""GoalNavigationEnv: drive a differential-drive robot to a goal among obstacles, by range sensors.
+
+The two navigation seeds in one env:
+
+- seed 000 (TD3, laser): `sensor.preset=laser20`, `action_mode=velocity`
+  (v = (a0 + 1) / 2 * max_linear_speed, omega = a1 * max_angular_speed),
+  obstacles re-placed every episode ("the environment changes with every
+  test"), goal radius 0.3 m, 500 steps, 24 observation values.
+- seed 001 (DDPG, e-puck): `sensor.preset=epuck8`, `action_mode=gas_turning`,
+  a fixed layout (`obstacles.randomize=false`, or the map's objects) and a
+  fixed `start_pose`, goal radius 0.1 m, 6000 steps, 10 values
+  (`include_velocity=false`). The seed prints "Left = Gas + Turning, Right =
+  Gas + Turning", which cannot turn; we use left = gas + turning, right = gas -
+  turning, so a positive turning command turns clockwise (to the right).
+
+The arena is a map's extent (a floor-only map of `arena_size` by default,
+rounded up to whole tiles) with walls around it, the map's collidable objects
+as fixed boxes, and `obstacles.boxes` boxes and `obstacles.cylinders` cylinders.
+The goal is sampled in free space at a distance from the start in
+`goal_distance`; with `curriculum_steps` > 0 the upper end grows linearly from
+`curriculum_start` to `goal_distance[1]` over that many steps of this env (each
+env of a vector env counts its own).
+
+Observation (float32): the sensor readings, goal distance, goal angle relative
+to the heading (counter-clockwise positive), and, with `include_velocity`, the
+last v and omega. With `normalize_obs` (default) they are scaled to about
+[-1, 1]: ranges / max_range, distance / arena diagonal, angle / pi,
+v / max speed, omega / max yaw rate; without, they are metres, radians, m/s and
+rad/s as the seeds feed them. `camera=true` makes it a Dict {"state", "image"}
+with the forward camera (a Scene of the map).
+
+`terminated` on reaching the goal (distance < goal_radius) or on a collision:
+the robot footprint overlaps a solid, or (seed-style) the nearest noise-free
+range reading is below `collision_distance`. `truncated` comes from the
+registration's TimeLimit. The env defines no reward: it hands a StepState to
+the reward it is given (default `rewards.goal.goal_reward()`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+import cv2
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from driving.sim.collision import boxes_overlap
+from driving.sim.robot import (
+    RobotParams,
+    RobotState,
+    footprint_corners,
+    integrate,
+    wheel_velocities,
+)
+from driving.sim.sensors import RangeSensor, RayWorld, Solid, make_sensor_spec
+from driving.world.map import Map, load_map, parse_map
+from rewards.state import StepState
+
+ACTION_MODES = ("velocity", "gas_turning")
+TILE_SIZE = 0.585
+
+
+@dataclass(frozen=True)
+class ObstacleParams:
+    boxes: int = 3
+    """Box obstacles."""
+    cylinders: int = 3
+    """Cylinder obstacles."""
+    box_size: tuple[float, float] = (0.3, 0.3)
+    """Box length and width, metres."""
+    cylinder_diameter: float = 0.25
+    """Metres."""
+    height: float = 0.25
+    """Metres (above the sensors' ray plane)."""
+    gap: float = 0.4
+    """Least free space between the bounding circles of two obstacles, metres."""
+    margin: float = 0.25
+    """Least free space between an obstacle's bounding circle and the walls, metres."""
+    randomize: bool = True
+    """Re-place the obstacles every episode (seed 000); false: one layout from layout_seed (seed 001)."""
+    layout_seed: int = 0
+    """Seed of the fixed layout."""
+
+
+def _dataclass_from(cls, node: Mapping | None, where: str):
+    node = dict(node or {})
+    names = {f.name for f in fields(cls)}
+    unknown = sorted(set(node) - names)
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {unknown}; known: {sorted(names)}")
+    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in node.items()})
+
+
+def floor_map(width_m: float, height_m: float) -> Map:
+    """A floor-only map of whole tiles covering at least width_m x height_m."""
+    w, h = max(1, math.ceil(width_m / TILE_SIZE - 1e-9)), max(1, math.ceil(height_m / TILE_SIZE - 1e-9))
+    return parse_map({"tile_size": TILE_SIZE, "tiles": [["floor"] * w for _ in range(h)]},
+                     name=f"arena_{w}x{h}")
+
+
+def _wrap(angle: float) -> float:
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def point_clearance(x: float, y: float, solids: tuple[Solid, ...]) -> float:
+    """Distance from a point to the nearest solid's surface (negative inside), metres."""
+    best = math.inf
+    for s in solids:
+        dx, dy = x - s.x, y - s.y
+        if s.kind == "cylinder":
+            d = math.hypot(dx, dy) - s.length / 2
+        else:
+            c, sn = math.cos(s.heading), math.sin(s.heading)
+            lx, ly = abs(c * dx + sn * dy) - s.length / 2, abs(-sn * dx + c * dy) - s.width / 2
+            d = math.hypot(max(lx, 0.0), max(ly, 0.0)) + min(max(lx, ly), 0.0)
+        best = min(best, d)
+    return best
+
+
+def _box_circle_overlap(box: np.ndarray, cx: float, cy: float, r: float) -> bool:
+    centre = box.mean(axis=0)
+    ex, ey = box[0] - box[3], box[0] - box[1]  # along the heading, across it
+    lx, ly = np.linalg.norm(ex), np.linalg.norm(ey)
+    d = np.array([cx, cy]) - centre
+    u, v = abs(d @ ex / lx) - lx / 2, abs(d @ ey / ly) - ly / 2
+    return math.hypot(max(u, 0.0), max(v, 0.0)) + min(max(u, v), 0.0) < r
+
+
+class GoalNavigationEnv(gym.Env):
+    """Reach a goal in a cluttered arena from range sensors, goal distance and bearing."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        map: str | Map | None = None,  # noqa: A002 - the field's name in configs
+        arena_size: tuple[float, float] = (4.0, 4.0),
+        walls: bool = True,
+        wall_thickness: float = 0.1,
+        wall_height: float = 0.25,
+        obstacles: Mapping | None = None,
+        sensor: Mapping | None = None,
+        action_mode: str = "velocity",
+        max_linear_speed: float = 0.5,
+        max_angular_speed: float = 1.0,
+        dt: float = 0.1,
+        goal_radius: float = 0.3,
+        collision_distance: float | None = 0.15,
+        goal_distance: tuple[float, float] = (0.5, 3.5),
+        curriculum_steps: int = 0,
+        curriculum_start: float = 1.0,
+        start_pose: tuple[float, float, float] | None = None,
+        goal: tuple[float, float] | None = None,
+        start_clearance: float = 0.3,
+        goal_clearance: float = 0.25,
+        include_velocity: bool = True,
+        normalize_obs: bool = True,
+        camera: bool = False,
+        obs_height: int = 120,
+        obs_width: int = 160,
+        render: Mapping | None = None,
+        camera_params: Mapping | None = None,
+        robot: Mapping | None = None,
+        reward: Any = None,
+        max_steps: int = 500,
+        render_mode: str | None = None,
+    ):
+        super().__init__()
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
+        lo, hi = (float(v) for v in goal_distance)
+        if not 0 <= lo <= hi:
+            raise ValueError(f"env.goal_distance: need 0 <= min <= max, got {goal_distance}")
+        self.map = (map if isinstance(map, Map) else load_map(map) if map is not None
+                    else floor_map(*arena_size))
+        self.extent = self.map.extent
+        self.obstacle_params = _dataclass_from(ObstacleParams, obstacles, "env.obstacles")
+        self.sensor = RangeSensor(make_sensor_spec(**dict(sensor or {})))
+        self.robot = _dataclass_from(RobotParams, robot, "env.robot")
+        self.action_mode = action_mode
+        self.max_linear_speed, self.max_angular_speed = float(max_linear_speed), float(max_angular_speed)
+        self.dt = float(dt)
+        self.goal_radius = float(goal_radius)
+        self.collision_distance = None if collision_distance is None else float(collision_distance)
+        self.goal_distance = (lo, hi)
+        self.curriculum_steps, self.curriculum_start = int(curriculum_steps), float(curriculum_start)
+        self.start_pose = None if start_pose is None else tuple(float(v) for v in start_pose)
+        self.fixed_goal = None if goal is None else tuple(float(v) for v in goal)
+        self.start_clearance, self.goal_clearance = float(start_clearance), float(goal_clearance)
+        self.include_velocity, self.normalize_obs = bool(include_velocity), bool(normalize_obs)
+        self.render_mode = render_mode
+        # What StepState reports; the TimeLimit wrapper (max_episode_steps) does the truncating.
+        self.max_steps = int(max_steps)
+        if reward is None:
+            from rewards.goal import goal_reward
+
+            reward = goal_reward()
+        elif isinstance(reward, Mapping):  # a config node: vector-env workers build their own
+            from driving.envs.factory import build_reward
+
+            reward = build_reward(reward)
+        self.reward = reward
+
+        w, h = self.extent
+        t, wh = float(wall_thickness), float(wall_height)
+        self.wall_solids: tuple[Solid, ...] = () if not walls else (
+            Solid("box", w / 2, -t / 2, 0.0, w + 2 * t, t, wh),
+            Solid("box", w / 2, h + t / 2, 0.0, w + 2 * t, t, wh),
+            Solid("box", -t / 2, h / 2, 0.0, t, h, wh),
+            Solid("box", w + t / 2, h / 2, 0.0, t, h, wh))
+        self.map_solids = tuple(Solid("box", o.x, o.y, o.heading, *o.footprint, max(o.height, 0.1))
+                                for o in self.map.objects if o.collidable and o.static)
+        self.diagonal = math.hypot(w, h)
+
+        self.camera = bool(camera)
+        self.scene = None
+        if self.camera:
+            from driving.sim.camera import CameraParams
+            from driving.sim.scene import RenderParams, Scene
+
+            self.scene = Scene(self.map, _dataclass_from(RenderParams, render, "env.render"),
+                               _dataclass_from(CameraParams, camera_params, "env.camera_params"),
+                               obs_width, obs_height)
+            self.world = RayWorld(self.scene.client, self.scene.offset)
+        else:
+            self.world = RayWorld()
+
+        self._build_spaces(obs_height, obs_width)
+        self._fixed_obstacles: tuple[Solid, ...] | None = None
+        if not self.obstacle_params.randomize:
+            self._fixed_obstacles = self._place_obstacles(
+                np.random.default_rng(self.obstacle_params.layout_seed), self.start_pose,
+                self.fixed_goal)
+        self.obstacles: tuple[Solid, ...] = ()
+        self.solids: tuple[Solid, ...] = ()
+        self.state = RobotState()
+        self.goal = (0.0, 0.0)
+        self.total_steps = 0
+        self._curriculum_fraction: float | None = None
+        self._steps = 0
+        self._path_length = 0.0
+        self._start_goal_distance = 0.0
+        self._trajectory: list[tuple[float, float]] = []
+        self._ranges = np.full(self.sensor.num_sectors, self.sensor.max_range)
+        self._last: StepState | None = None
+
+    # -- spaces -------------------------------------------------------------------------------
+    def _build_spaces(self, obs_height: int, obs_width: int) -> None:
+        n, r = self.sensor.num_sectors, self.sensor.max_range
+        v_max = self._v_max()
+        v_lo = -v_max if self.action_mode == "gas_turning" else 0.0
+        w_max = self._omega_max()
+        if self.normalize_obs:
+            low = [0.0] * n + [0.0, -1.0] + ([v_lo / v_max, -1.0] if self.include_velocity else [])
+            high = [1.0] * (n + 1) + [1.0] + ([1.0, 1.0] if self.include_velocity else [])
+        else:
+            low = [0.0] * n + [0.0, -math.pi] + ([v_lo, -w_max] if self.include_velocity else [])
+            high = [r] * n + [self.diagonal, math.pi] + ([v_max, w_max] if self.include_velocity else [])
+        state_space = spaces.Box(np.array(low, np.float32), np.array(high, np.float32), dtype=np.float32)
+        if self.camera:
+            self.observation_space = spaces.Dict({
+                "state": state_space,
+                "image": spaces.Box(0, 255, (obs_height, obs_width, 3), np.uint8)})
+        else:
+            self.observation_space = state_space
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    def _v_max(self) -> float:
+        return self.robot.max_wheel_speed if self.action_mode == "gas_turning" else self.max_linear_speed
+
+    def _omega_max(self) -> float:
+        if self.action_mode == "gas_turning":
+            return 2 * self.robot.max_wheel_speed / self.robot.wheel_baseline
+        return self.max_angular_speed
+
+    # -- layout -------------------------------------------------------------------------------
+    def _place_obstacles(self, rng: np.random.Generator, start=None, goal=None
+                         ) -> tuple[Solid, ...]:
+        """Obstacles apart from each other, the walls, the map's objects and a fixed start / goal."""
+        op = self.obstacle_params
+        w, h = self.extent
+        placed: list[Solid] = []
+        keep_out = [(s.x, s.y, s.radius) for s in self.map_solids]
+        if start is not None:
+            keep_out.append((start[0], start[1], self.start_clearance))
+        if goal is not None:
+            keep_out.append((goal[0], goal[1], self.goal_clearance))
+        kinds = ["box"] * op.boxes + ["cylinder"] * op.cylinders
+        for kind in kinds:
+            size = op.box_size if kind == "box" else (op.cylinder_diameter,) * 2
+            proto = Solid(kind, 0.0, 0.0, 0.0, float(size[0]), float(size[1]), op.height)
+            r = proto.radius
+            lo_x, hi_x, lo_y, hi_y = op.margin + r, w - op.margin - r, op.margin + r, h - op.margin - r
+            if lo_x > hi_x or lo_y > hi_y:
+                raise ValueError(f"env.obstacles: a {kind} of radius {r:.2f} m with margin "
+                                 f"{op.margin} m does not fit a {w:.2f} x {h:.2f} m arena")
+            for _ in range(200):
+                x, y = rng.uniform(lo_x, hi_x), rng.uniform(lo_y, hi_y)
+                heading = rng.uniform(-math.pi, math.pi) if kind == "box" else 0.0
+                if all(math.hypot(x - s.x, y - s.y) > r + s.radius + op.gap for s in placed) and \
+                        all(math.hypot(x - kx, y - ky) > r + kr for kx, ky, kr in keep_out):
+                    placed.append(Solid(kind, float(x), float(y), float(heading), proto.length,
+                                        proto.width, proto.height))
+                    break
+            else:
+                raise RuntimeError(
+                    f"env.obstacles: could not place {len(kinds)} obstacles with gap {op.gap} m in "
+                    f"a {w:.2f} x {h:.2f} m arena; lower obstacles.boxes/cylinders or gap")
+        return tuple(placed)
+
+    def _free(self, x: float, y: float, clearance: float) -> bool:
+        w, h = self.extent
+        inside = clearance <= x <= w - clearance and clearance <= y <= h - clearance
+        return inside and point_clearance(x, y, self.solids) >= clearance
+
+    def _sample_start(self, rng: np.random.Generator) -> tuple[float, float, float] | None:
+        w, h = self.extent
+        for _ in range(200):
+            x, y = rng.uniform(0, w), rng.uniform(0, h)
+            if self._free(x, y, self.start_clearance):
+                return float(x), float(y), float(rng.uniform(-math.pi, math.pi))
+        return None
+
+    def _sample_goal(self, rng: np.random.Generator, start, lo: float, hi: float
+                     ) -> tuple[float, float] | None:
+        for _ in range(300):
+            d, a = rng.uniform(lo, hi), rng.uniform(-math.pi, math.pi)
+            x, y = start[0] + d * math.cos(a), start[1] + d * math.sin(a)
+            if self._free(x, y, self.goal_clearance):
+                return float(x), float(y)
+        return None
+
+    def goal_distance_range(self) -> tuple[float, float]:
+        """The goal distance range of the next reset (the curriculum's current stage)."""
+        lo, hi = self.goal_distance
+        if self.curriculum_steps <= 0 and self._curriculum_fraction is None:
+            return lo, hi
+        frac = (self._curriculum_fraction if self._curriculum_fraction is not None
+                else min(1.0, self.total_steps / self.curriculum_steps))
+        top = min(hi, self.curriculum_start) + (hi - min(hi, self.curriculum_start)) * frac
+        return min(lo, top), top
+
+    def set_curriculum_progress(self, fraction: float | None) -> None:
+        """Drive the curriculum from outside (a trainer's progress in [0, 1]); None: own steps."""
+        self._curriculum_fraction = None if fraction is None else min(1.0, max(0.0, float(fraction)))
+
+    # -- gym API --------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        rng = self.np_random
+        lo, hi = options.get("goal_distance") or self.goal_distance_range()
+        fixed_start = options.get("start_pose") or self.start_pose
+        fixed_goal = options.get("goal") or self.fixed_goal
+        for _ in range(50):
+            self.obstacles = (self._fixed_obstacles if self._fixed_obstacles is not None
+                              else self._place_obstacles(rng, fixed_start, fixed_goal))
+            self.solids = self.wall_solids + self.map_solids + self.obstacles
+            start = tuple(float(v) for v in fixed_start) if fixed_start else self._sample_start(rng)
+            if start is None:
+                continue
+            goal = (tuple(float(v) for v in fixed_goal) if fixed_goal
+                    else self._sample_goal(rng, start, lo, hi))
+            if goal is not None:
+                break
+        else:
+            raise RuntimeError(f"env: found no free start and goal {lo:.2f}..{hi:.2f} m apart "
+                               "in 50 layouts; lower the obstacle count or the goal distance")
+        self.world.set_solids(self.solids, ["wall"] * len(self.wall_solids) + ["box"] * len(
+            self.map_solids) + [s.kind for s in self.obstacles])
+        if self.camera:
+            self.world.move_marker(*goal, radius=min(self.goal_radius, 0.15))
+        self.state = RobotState(*start)
+        self.goal = goal
+        self._steps = 0
+        self._path_length = 0.0
+        self._trajectory = [(start[0], start[1])]
+        self.reward.reset()
+        distance, angle = self._goal_polar()
+        self._start_goal_distance = distance
+        true_ranges = self.sensor.cast(self.world.client, *start, self.world.offset)
+        self._ranges = self.sensor.add_noise(true_ranges, rng)
+        self._last = self._make_state(true_ranges, (0.0, 0.0), (), distance, distance, angle,
+                                      False, False)
+        return self._observe(), self._info(self._last, {})
+
+    def _goal_polar(self) -> tuple[float, float]:
+        s = self.state
+        dx, dy = self.goal[0] - s.x, self.goal[1] - s.y
+        return math.hypot(dx, dy), _wrap(math.atan2(dy, dx) - s.heading)
+
+    def _command(self, action: np.ndarray) -> tuple[float, float, tuple[float, float]]:
+        """(v, omega, wheel commands) of an action."""
+        r = self.robot
+        if self.action_mode == "gas_turning":
+            left = float(np.clip(action[0] + action[1], -1.0, 1.0))
+            right = float(np.clip(action[0] - action[1], -1.0, 1.0))
+            v, omega = wheel_velocities(left, right, r)
+            return v, omega, (left, right)
+        v = (float(action[0]) + 1.0) / 2.0 * self.max_linear_speed
+        omega = float(action[1]) * self.max_angular_speed
+        half = 0.5 * omega * r.wheel_baseline
+        return v, omega, ((v - half) / r.max_wheel_speed, (v + half) / r.max_wheel_speed)
+
+    def footprint_collides(self, x: float, y: float, heading: float) -> bool:
+        """The robot's footprint at this pose overlaps a solid."""
+        r = self.robot
+        robot = np.array(footprint_corners(x, y, heading, r.length, r.width, r.footprint_offset))
+        reach = 0.5 * math.hypot(r.length, r.width) + abs(r.footprint_offset)
+        for s in self.solids:
+            if math.hypot(x - s.x, y - s.y) > reach + s.radius:
+                continue
+            if s.kind == "cylinder":
+                if _box_circle_overlap(robot, s.x, s.y, s.length / 2):
+                    return True
+            elif boxes_overlap(robot, np.array(footprint_corners(s.x, s.y, s.heading, s.length,
+                                                                 s.width))):
+                return True
+        return False
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float32).reshape(-1)
+        if action.shape != (2,):
+            raise ValueError(f"action must have 2 values, got shape {action.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action}")
+        action = np.clip(action, -1.0, 1.0)
+        v, omega, wheels = self._command(action)
+        prev_distance = self._last.goal_distance if self._last is not None else 0.0
+        x0, y0 = self.state.x, self.state.y
+        self.state = integrate(self.state, v, omega, self.dt)
+        s = self.state
+        self._steps += 1
+        self.total_steps += 1
+        self._path_length += math.hypot(s.x - x0, s.y - y0)
+        self._trajectory.append((s.x, s.y))
+        true_ranges = self.sensor.cast(self.world.client, s.x, s.y, s.heading, self.world.offset)
+        self._ranges = self.sensor.add_noise(true_ranges, self.np_random)
+        collided = self.footprint_collides(s.x, s.y, s.heading) or (
+            self.collision_distance is not None and float(true_ranges.min()) < self.collision_distance)
+        distance, angle = self._goal_polar()
+        reached = distance < self.goal_radius
+        state = self._make_state(true_ranges, wheels, tuple(float(a) for a in action), distance,
+                                 prev_distance, angle, reached, collided)
+        total, terms = self.reward.compute(state)
+        self._last = state
+        return self._observe(), float(total), bool(reached or collided), False, self._info(state, terms)
+
+    def _make_state(self, ranges: np.ndarray, wheels, action, distance: float, prev_distance: float,
+                    angle: float, reached: bool, collided: bool) -> StepState:
+        s = self.state
+        return StepState(step=self._steps, dt=self.dt, x=s.x, y=s.y, heading=s.heading, v=s.v,
+                         omega=s.omega, wheels=tuple(wheels), action=action, collided=collided,
+                         goal_distance=distance, prev_goal_distance=prev_distance,
+                         goal_angle=angle, reached_goal=reached,
+                         ranges=tuple(float(r) for r in ranges), max_range=self.sensor.max_range,
+                         max_steps=self.max_steps)
+
+    def _info(self, state: StepState, terms: dict) -> dict:
+        return {
+            "x": state.x, "y": state.y, "heading": state.heading, "v": state.v,
+            "omega": state.omega, "goal_distance": state.goal_distance,
+            "goal_angle": state.goal_angle, "reached_goal": state.reached_goal,
+            "collided": state.collided, "is_success": state.reached_goal,
+            "min_range": min(state.ranges) if state.ranges else math.inf,
+            "path_length": self._path_length, "start_goal_distance": self._start_goal_distance,
+            "reward_terms": dict(terms),
+        }
+
+    def state_vector(self) -> np.ndarray:
+        """The observation's float32 vector: readings, goal distance, goal angle[, v, omega]."""
+        distance, angle = self._goal_polar()
+        s = self.state
+        if self.normalize_obs:
+            values = [*(self._ranges / self.sensor.max_range), min(distance / self.diagonal, 1.0),
+                      angle / math.pi]
+            if self.include_velocity:
+                values += [s.v / self._v_max(), s.omega / self._omega_max()]
+        else:
+            values = [*self._ranges, distance, angle]
+            if self.include_velocity:
+                values += [s.v, s.omega]
+        return np.asarray(values, dtype=np.float32)
+
+    def _observe(self):
+        vector = self.state_vector()
+        if not self.camera:
+            return vector
+        s = self.state
+        return {"state": vector, "image": self.scene.render_camera(s.x, s.y, s.heading)}
+
+    @property
+    def last_state(self) -> StepState | None:
+        return self._last
+
+    @property
+    def ranges(self) -> np.ndarray:
+        """The latest readings as the robot sees them (with noise), metres."""
+        return self._ranges.copy()
+
+    # -- rendering ------------------------------------------------------------------------------
+    def topdown(self, size: int = 320) -> np.ndarray:
+        """Top-down RGB drawing: arena, obstacles, rays, goal, trajectory and robot; size rows."""
+        w, h = self.extent
+        pad = 0.15
+        scale = size / (h + 2 * pad)
+        width = int(round((w + 2 * pad) * scale)) // 2 * 2
+        size = size // 2 * 2
+
+        def px(xy) -> np.ndarray:
+            xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+            return np.round(np.stack([(xy[:, 0] + pad) * scale,
+                                      (h + pad - xy[:, 1]) * scale], 1)).astype(np.int32)
+
+        img = np.full((size, width, 3), 235, np.uint8)
+        colours = {"wall": (90, 90, 95), "box": (165, 105, 55), "cylinder": (50, 115, 205)}
+        for k, solid in enumerate(self.solids):
+            kind = "wall" if k < len(self.wall_solids) else solid.kind
+            if solid.kind == "cylinder":
+                cv2.circle(img, tuple(int(v) for v in px([solid.x, solid.y])[0]),
+                           max(1, int(round(solid.length / 2 * scale))), colours[kind], -1, cv2.LINE_AA)
+            else:
+                corners = footprint_corners(solid.x, solid.y, solid.heading, solid.length, solid.width)
+                cv2.fillPoly(img, [px(corners)], colours[kind], cv2.LINE_AA)
+        g = tuple(int(v) for v in px(self.goal)[0])
+        cv2.circle(img, g, max(2, int(round(self.goal_radius * scale))), (30, 170, 60), 1, cv2.LINE_AA)
+        cv2.circle(img, g, 3, (30, 170, 60), -1, cv2.LINE_AA)
+        s = self.state
+        starts, ends = self.sensor.hit_points(s.x, s.y, s.heading, self._ranges)
+        for a, b, r in zip(px(starts), px(ends), self._ranges, strict=True):
+            colour = (220, 60, 60) if r < self.sensor.max_range - 1e-6 else (250, 170, 170)
+            cv2.line(img, tuple(int(v) for v in a), tuple(int(v) for v in b), colour, 1, cv2.LINE_AA)
+        if len(self._trajectory) > 1:
+            cv2.polylines(img, [px(self._trajectory)], False, (200, 50, 200), 1, cv2.LINE_AA)
+        r = self.robot
+        cv2.fillPoly(img, [px(footprint_corners(s.x, s.y, s.heading, r.length, r.width,
+                                                r.footprint_offset))], (30, 60, 160), cv2.LINE_AA)
+        nose = px([s.x + 0.15 * math.cos(s.heading), s.y + 0.15 * math.sin(s.heading)])[0]
+        cv2.line(img, tuple(int(v) for v in px([s.x, s.y])[0]), tuple(int(v) for v in nose),
+                 (255, 255, 255), 1, cv2.LINE_AA)
+        return img
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        top = self.topdown(320)
+        if not self.camera:
+            return top
+        cam = self.scene.render_camera(self.state.x, self.state.y, self.state.heading)
+        cam = cv2.resize(cam, (int(round(cam.shape[1] * 320 / cam.shape[0])) // 2 * 2, 320),
+                         interpolation=cv2.INTER_NEAREST)
+        return np.ascontiguousarray(np.concatenate([cam, top], axis=1))
+
+    def close(self):
+        if getattr(self, "world", None) is not None:
+            self.world.close()
+            self.world = None
+        if getattr(self, "scene", None) is not None:
+            self.scene.close()
+            self.scene = None

@@ -1,0 +1,303 @@
+"""GoalNavigationEnv: sensor geometry, termination, observation layout, layouts, vector envs, training."""
+
+import math
+import os
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+import driving.envs  # noqa: F401  (registers the ids)
+from driving.envs.goal_navigation import GoalNavigationEnv
+from driving.nav_evaluate import evaluate_navigation, greedy_policy, scenario_seeds
+from driving.sim.sensors import PRESETS, RangeSensor, RayWorld, Solid, make_sensor_spec
+from rewards.epuck import epuck_reward
+
+os.environ["WANDB_MODE"] = "disabled"
+ROOT = Path(__file__).resolve().parents[1]
+EMPTY = {"boxes": 0, "cylinders": 0}
+
+
+def empty_env(**kwargs) -> GoalNavigationEnv:
+    kwargs.setdefault("obstacles", EMPTY)
+    return GoalNavigationEnv(**kwargs)
+
+
+# -- sensors ---------------------------------------------------------------------------------
+
+def test_laser20_sectors_cover_the_front_half_from_the_right():
+    spec = PRESETS["laser20"]
+    assert spec.num_sectors == 20
+    assert spec.angles_deg[0] == pytest.approx(-85.5) and spec.angles_deg[-1] == pytest.approx(85.5)
+    sensor = RangeSensor(make_sensor_spec("laser20", rays_per_sector=9))
+    assert np.degrees(sensor.ray_angles[0, 0]) == pytest.approx(-89.5)
+    assert np.degrees(sensor.ray_angles[-1, -1]) == pytest.approx(89.5)
+    assert np.degrees(np.diff(sensor.ray_angles[3])) == pytest.approx([1.0] * 8)
+
+
+def test_a_box_ahead_reads_its_distance_in_the_centre_sectors_only():
+    world = RayWorld()
+    try:
+        # A 1 m wide face 1.4 m ahead: it spans atan(0.5 / 1.4) = 19.7 degrees each side.
+        world.set_solids([Solid("box", 1.5, 0.0, 0.0, 0.2, 1.0, 0.3)])
+        sensor = RangeSensor(make_sensor_spec("laser20", max_range=3.0))
+        ranges = sensor.cast(world.client, 0.0, 0.0, 0.0, world.offset)
+        assert ranges[9] == pytest.approx(1.4, abs=2e-3) and ranges[10] == pytest.approx(1.4, abs=2e-3)
+        assert np.all(ranges[7:13] < 1.5)
+        assert np.all(ranges[:6] == 3.0) and np.all(ranges[14:] == 3.0)
+        # Turned 90 degrees left, the box is on the right: sector 0.
+        ranges = sensor.cast(world.client, 0.0, 0.0, math.pi / 2, world.offset)
+        assert ranges[0] == pytest.approx(1.4, abs=2e-3) and np.all(ranges[3:] == 3.0)
+        # The e-puck's ps2 looks right (-90 degrees), from its mount 0.08 m out.
+        epuck = RangeSensor(make_sensor_spec("epuck8", max_range=2.0))
+        ranges = epuck.cast(world.client, 0.0, 0.0, math.pi / 2, world.offset)
+        assert ranges[2] == pytest.approx(1.4 - 0.08, abs=1e-3)
+        assert ranges[5] == pytest.approx(2.0)
+    finally:
+        world.close()
+
+
+def test_noise_and_parked_bodies():
+    world = RayWorld()
+    try:
+        world.set_solids([Solid("cylinder", 1.0, 0.0, 0.0, 0.4, 0.4, 0.3)])
+        sensor = RangeSensor(make_sensor_spec("laser20", noise_std=0.05))
+        true = sensor.cast(world.client, 0.0, 0.0, 0.0, world.offset)
+        noisy = sensor.add_noise(true, np.random.default_rng(0))
+        assert true[9] == pytest.approx(0.8, abs=0.01)
+        assert np.all((noisy >= 0) & (noisy <= sensor.max_range)) and not np.allclose(noisy, true)
+        world.set_solids([])  # parked below the ray plane: nothing is seen
+        assert np.all(sensor.cast(world.client, 0.0, 0.0, 0.0, world.offset) == sensor.max_range)
+    finally:
+        world.close()
+
+
+def test_wall_at_a_known_distance_reads_it_in_the_right_sector():
+    env = empty_env()
+    w, h = env.extent
+    env.reset(seed=0, options={"start_pose": (w - 1.0, h / 2, math.pi / 2), "goal": (1.0, 1.0)})
+    ranges = env.ranges
+    assert ranges[0] == pytest.approx(1.0, abs=2e-3)  # the east wall, on the right
+    assert ranges[9] == pytest.approx(h / 2, abs=5e-3)  # the north wall, ahead
+    env.close()
+
+
+# -- termination -------------------------------------------------------------------------------
+
+def test_reaching_the_goal_terminates_with_the_goal_reward():
+    env = gym.make("duckdrive/GoalNavigation-v0", obstacles=EMPTY)
+    env.reset(seed=0, options={"start_pose": (1.0, 2.0, 0.0), "goal": (1.6, 2.0)})
+    for _ in range(20):
+        _, reward, terminated, truncated, info = env.step(np.array([1.0, 0.0]))
+        if terminated:
+            break
+    assert terminated and not truncated and info["reached_goal"] and not info["collided"]
+    assert reward == 100.0 and info["reward_terms"]["goal"] == 100.0
+    assert info["goal_distance"] < 0.3
+    env.close()
+
+
+def test_driving_into_a_wall_terminates_as_a_collision():
+    env = gym.make("duckdrive/GoalNavigation-v0", obstacles=EMPTY)
+    env.reset(seed=0, options={"start_pose": (0.5, 2.0, math.pi), "goal": (3.0, 2.0)})
+    for _ in range(20):
+        _, reward, terminated, _, info = env.step(np.array([1.0, 0.0]))
+        if terminated:
+            break
+    assert terminated and info["collided"] and not info["reached_goal"] and reward == -100.0
+    assert info["min_range"] < 0.15
+    env.close()
+
+
+def test_footprint_collision_without_the_range_threshold():
+    env = empty_env(collision_distance=None)
+    env.reset(seed=0, options={"start_pose": (0.5, 2.0, math.pi), "goal": (3.0, 2.0)})
+    x_at_hit = None
+    for _ in range(30):
+        _, _, terminated, _, info = env.step(np.array([1.0, 0.0]))
+        if terminated:
+            x_at_hit = info["x"]
+            break
+    # The footprint's front is 0.11 m ahead of the axle: contact near x = 0.11.
+    assert info["collided"] and x_at_hit == pytest.approx(0.11, abs=0.06)
+    assert env.footprint_collides(1.0, 1.0, 0.0) is False
+    env.close()
+
+
+def test_time_limit_truncates():
+    env = gym.make("duckdrive/GoalNavigation-v0", obstacles=EMPTY, max_episode_steps=5)
+    env.reset(seed=0, options={"start_pose": (2.0, 2.0, 0.0), "goal": (1.0, 1.0)})
+    for _ in range(5):
+        _, _, terminated, truncated, _ = env.step(np.array([-1.0, 0.0]))  # standing still
+    assert truncated and not terminated
+    env.close()
+
+
+# -- observations and actions ------------------------------------------------------------------
+
+def test_observation_layout_laser20():
+    env = empty_env()
+    obs, _ = env.reset(seed=0, options={"start_pose": (1.0, 1.0, 0.0), "goal": (1.0, 2.0)})
+    assert env.observation_space.shape == (24,) and obs.dtype == np.float32
+    assert env.observation_space.contains(obs)
+    assert np.allclose(obs[:20], env.ranges / 3.0)
+    assert obs[20] == pytest.approx(1.0 / env.diagonal)  # goal 1 m away
+    assert obs[21] == pytest.approx(0.5)  # 90 degrees to the left (counter-clockwise +), / pi
+    assert obs[22] == 0.0 and obs[23] == 0.0
+    obs, *_ = env.step(np.array([1.0, 0.5]))
+    assert obs[22] == pytest.approx(1.0) and obs[23] == pytest.approx(0.5)
+    env.close()
+    raw = empty_env(normalize_obs=False)
+    obs, _ = raw.reset(seed=0, options={"start_pose": (1.0, 1.0, 0.0), "goal": (1.0, 2.0)})
+    assert obs[20] == pytest.approx(1.0) and obs[21] == pytest.approx(math.pi / 2)
+    obs, *_ = raw.step(np.array([0.0, -1.0]))
+    assert obs[22] == pytest.approx(0.25) and obs[23] == pytest.approx(-1.0)
+    raw.close()
+
+
+def test_epuck_layout_and_gas_turning():
+    env = empty_env(sensor={"preset": "epuck8"}, include_velocity=False, action_mode="gas_turning",
+                    reward=epuck_reward())
+    obs, _ = env.reset(seed=0, options={"start_pose": (1.0, 1.0, 0.0), "goal": (2.0, 1.0)})
+    assert obs.shape == (10,) and env.observation_space.contains(obs)
+    # left = gas + turning, right = gas - turning: positive turning turns clockwise.
+    _, _, _, _, info = env.step(np.array([0.0, 0.5]))
+    assert info["omega"] < 0 and info["v"] == pytest.approx(0.0)
+    _, _, _, _, info = env.step(np.array([0.5, 0.0]))
+    assert info["v"] > 0 and info["omega"] == pytest.approx(0.0)
+    assert set(info["reward_terms"]) >= {"target", "time", "receding"}
+    env.close()
+
+
+def test_camera_dict_observation():
+    env = empty_env(camera=True, render={"backend": "tiny"}, obs_height=30, obs_width=40,
+                    render_mode="rgb_array")
+    obs, _ = env.reset(seed=0)
+    assert set(obs) == {"state", "image"} and obs["image"].shape == (30, 40, 3)
+    assert env.observation_space.contains(obs)
+    assert env.render().ndim == 3
+    env.close()
+
+
+# -- layouts, goals, curriculum, rendering -----------------------------------------------------
+
+def test_same_seed_same_scenario_and_obstacles_move_between_episodes():
+    a, b = GoalNavigationEnv(), GoalNavigationEnv()
+    oa, ia = a.reset(seed=7)
+    ob, ib = b.reset(seed=7)
+    # Scenes at different offsets of the shared client can differ in the last bits of a hit.
+    assert np.allclose(oa, ob, atol=1e-4) and a.obstacles == b.obstacles and a.goal == b.goal
+    first = a.obstacles
+    a.reset()
+    assert a.obstacles != first and len(a.obstacles) == 6
+    for env in (a, b):
+        lo, hi = env.goal_distance
+        assert lo - 1e-9 <= ia["start_goal_distance"] <= hi + 1e-9
+        s = env.state
+        assert not env.footprint_collides(s.x, s.y, s.heading)
+        env.close()
+    fixed = GoalNavigationEnv(obstacles={"randomize": False, "layout_seed": 3})
+    fixed.reset(seed=0)
+    layout = fixed.obstacles
+    fixed.reset(seed=1)
+    assert fixed.obstacles == layout
+    fixed.close()
+
+
+def test_goal_distance_curriculum_grows():
+    env = empty_env(goal_distance=(0.5, 3.0), curriculum_steps=100, curriculum_start=1.0)
+    assert env.goal_distance_range() == (0.5, 1.0)
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(np.array([-1.0, 0.0]))
+    assert env.goal_distance_range() == pytest.approx((0.5, 2.0))
+    env.set_curriculum_progress(1.0)
+    assert env.goal_distance_range() == (0.5, 3.0)
+    for seed in range(5):
+        _, info = env.reset(seed=seed, options={"goal_distance": (0.6, 0.7)})
+        assert 0.6 - 1e-9 <= info["start_goal_distance"] <= 0.7 + 1e-9
+    env.close()
+
+
+def test_render_and_bodies_are_reused():
+    env = GoalNavigationEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.shape[2] == 3 and frame.shape[0] % 2 == 0
+    client = env.world.client
+    env.close()
+    count = client.getNumBodies()
+    for _ in range(3):
+        env = GoalNavigationEnv()
+        env.reset(seed=1)
+        env.close()
+    assert client.getNumBodies() == count
+
+
+def test_seeded_evaluation_is_reproducible():
+    env = GoalNavigationEnv()
+    seeds = scenario_seeds(3)
+    first = evaluate_navigation(env, greedy_policy(env), seeds).summary()
+    again = evaluate_navigation(env, greedy_policy(env), seeds).summary()
+    assert first == again and first["scenarios"] == 3
+    assert first["goal_rate"] + first["collision_rate"] + first["timeout_rate"] == pytest.approx(1.0)
+    env.close()
+
+
+# -- configs, vector envs, training ------------------------------------------------------------
+
+def _compose(overrides):
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        return compose(config_name="train", overrides=overrides)
+
+
+def test_presets_build_envs():
+    from driving.envs.factory import make_env
+
+    for experiment, shape in (("nav_td3", (24,)), ("nav_epuck_ddpg", (10,))):
+        cfg = _compose([f"+experiment={experiment}"])
+        assert cfg.obs.kind == "vector"
+        env = make_env(cfg.env, cfg.reward, cfg.obs)
+        obs, _ = env.reset(seed=0)
+        assert obs.shape == shape
+        env.step(env.action_space.sample())
+        env.close()
+
+
+def test_async_vector_env_spawns_workers():
+    from driving.nav_train import make_vector_env
+
+    cfg = _compose(["+experiment=nav_td3"])
+    envs = make_vector_env(cfg.env, cfg.reward, 2, asynchronous=True)
+    try:
+        obs, _ = envs.reset(seed=0)
+        assert obs.shape == (2, 24)
+        obs, reward, *_ = envs.step(np.zeros((2, 2), np.float32))
+        assert obs.shape == (2, 24) and reward.shape == (2,)
+        assert envs.call("goal_distance_range") == ((0.5, 3.5), (0.5, 3.5))
+    finally:
+        envs.close()
+
+
+def test_tiny_training_run(tmp_path):
+    from driving.nav_train import train
+
+    torch.set_num_threads(1)
+    cfg = _compose(["+experiment=nav_td3", "train.total_steps=400", "train.start_steps=100",
+                    "algo.batch_size=16", "nav.num_envs=2", "nav.asynchronous=false",
+                    "nav.eval_every=200", "nav.eval_scenarios=1", "nav.final_scenarios=2",
+                    "nav.video_episodes=1", "nav.curriculum_steps=200", "nav.hidden=[32,32]",
+                    "env.max_episode_steps=50", "replay.capacity=1000"])
+    result = train(cfg, tmp_path)
+    assert result["steps"] == 400 and result["scenarios"] == 2
+    assert (tmp_path / "checkpoints" / "latest.pt").exists()
+    assert (tmp_path / "eval.jsonl").read_text().count("\n") == 3
+    assert list((tmp_path / "videos").glob("*.mp4"))
+    from driving import checkpoint
+
+    state = checkpoint.load(tmp_path / "checkpoints" / "latest.pt")
+    assert state["agent"]["actor"]["head.0.weight"].shape == (32, 24)
