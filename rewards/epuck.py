@@ -21,8 +21,8 @@ How the table is read here:
   hard" ("the robot will keep on rotating"). "l2" and "max" are options; with our
   actions in [-1, 1]^2, only L1 (and L2 barely: at most 1.41) can pass 1.5.
 * "steps" is StepState.step, so the time row is -step/6000 on each step and the
-  -10 row fires on steps past `step_limit` (with our 500-step episodes it never
-  does unless step_limit is lowered).
+  -10 row fires on the step that reaches `step_limit` (the step a TimeLimit of
+  the same length truncates; with 500-step episodes lower step_limit to match).
 * The table has no collision row (a collision just ends the episode, so with the
   time penalty an early crash can look attractive); `collision_penalty` adds one
   and defaults to 0, the table's value.
@@ -175,7 +175,9 @@ def epuck_reward(
 
     terms = {
         "target": Indicator(lambda s: s.goal_distance < target_radius),
-        "timeout": Indicator(lambda s: s.step > step_limit, sign=-1.0),
+        # On the last allowed step: a TimeLimit of step_limit ends the episode
+        # there, so "past 6000 steps" would never be seen.
+        "timeout": Indicator(lambda s: s.step >= step_limit, sign=-1.0),
         "spin": Streak(
             lambda s: action_magnitude(s.action, action_norm) > action_threshold, window
         ),

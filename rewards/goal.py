@@ -40,7 +40,9 @@ def _commanded(state: StepState, index: int) -> float:
         raise ValueError(
             f"velocity_source='action' needs a 2-d (v, omega) action, got {state.action!r}"
         )
-    return float(state.action[index])
+    # Seed 000's published code drives with v = (a0 + 1) / 2 in [0, 1] and
+    # omega = a1: read the commanded velocities, not the raw action.
+    return (float(state.action[0]) + 1.0) / 2.0 if index == 0 else float(state.action[index])
 
 
 class ForwardSpeed:

@@ -299,14 +299,16 @@ def test_goal_published_variant_uses_commanded_velocities_and_r3():
     reward = goal_reward(
         linear_weight=0.5, angular_weight=0.5, obstacle_weight=0.5, velocity_source="action"
     )
-    state = StepState(v=0.1, omega=0.0, action=(0.8, -0.4), ranges=(2.0, 0.7, 1.5))
-    # 0.8/2 - 0.4/2 - (1 - 0.7)/2 = 0.4 - 0.2 - 0.15 = 0.05
+    state = StepState(v=0.1, omega=0.0, action=(0.6, -0.4), ranges=(2.0, 0.7, 1.5))
+    # v = (0.6 + 1) / 2 = 0.8 (seed 000's mapping); 0.8/2 - 0.4/2 - (1 - 0.7)/2 = 0.05
     total, terms = reward.compute(state)
     assert total == pytest.approx(0.05)
     assert terms["obstacle"] == pytest.approx(-0.15)
     # Nothing within 1 m: r3 = 0.  No sensors at all: r3 = 0.
-    assert reward(StepState(action=(0.8, -0.4), ranges=(1.2, 3.0))) == pytest.approx(0.2)
-    assert reward(StepState(action=(0.8, -0.4))) == pytest.approx(0.2)
+    assert reward(StepState(action=(0.6, -0.4), ranges=(1.2, 3.0))) == pytest.approx(0.2)
+    assert reward(StepState(action=(0.6, -0.4))) == pytest.approx(0.2)
+    # Full reverse command a0 = -1 is standing still: v = 0.
+    assert reward(StepState(action=(-1.0, 0.0))) == pytest.approx(0.0)
 
 
 def test_goal_action_source_needs_two_actions():
@@ -354,12 +356,12 @@ def test_epuck_target_timeout_and_time():
     assert total == pytest.approx(9.9)
     assert terms["target"] == 10.0 and terms["time"] == pytest.approx(-0.1)
     check_breakdown(total, terms)
-    # Past 6000 steps: -10 - 6001/6000
-    total, terms = reward.compute(StepState(step=6001, goal_distance=3.0, prev_goal_distance=3.0))
+    # The 6000th step (where a 6000-step TimeLimit truncates): -10 - 6000/6000
+    total, terms = reward.compute(StepState(step=6000, goal_distance=3.0, prev_goal_distance=3.0))
     assert terms["timeout"] == -10.0
-    assert total == pytest.approx(-10.0 - 6001 / 6000)
-    # Exactly 6000 steps is not "> 6000".
-    assert reward.compute(StepState(step=6000, goal_distance=3.0))[1]["timeout"] == 0.0
+    assert total == pytest.approx(-10.0 - 1.0)
+    # One step earlier the row is silent.
+    assert reward.compute(StepState(step=5999, goal_distance=3.0))[1]["timeout"] == 0.0
 
 
 def test_epuck_spin_window():
