@@ -18,7 +18,6 @@ the workspace's format), results.json and videos/ of the final evaluation.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 import logging
@@ -34,7 +33,6 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from driving import checkpoint
-from driving.agents import networks
 from driving.agents.networks import obs_kind
 from driving.logger import Logger
 from driving.nav_evaluate import agent_policy, evaluate_navigation, make_eval_env, scenario_seeds
@@ -89,28 +87,14 @@ class MultiReplay:
         return Batch(*(np.concatenate(field) for field in zip(*parts, strict=True)))
 
 
-@contextlib.contextmanager
-def vector_hidden(hidden):
-    """MLP widths for vector observations while the agent is built.
-
-    A stopgap: the agents take no width argument yet (networks.VECTOR_HIDDEN is
-    400-300), and seed 000 publishes 800-600.
-    """
-    saved = networks.VECTOR_HIDDEN
-    networks.VECTOR_HIDDEN = tuple(int(w) for w in hidden) if hidden else saved
-    try:
-        yield
-    finally:
-        networks.VECTOR_HIDDEN = saved
-
-
 def build_agent(cfg: DictConfig, obs_space, action_space):
     algo = OmegaConf.to_container(cfg.algo, resolve=True)
     algo.update(obs_shape=list(obs_space.shape), obs_kind=obs_kind(obs_space.shape, obs_space.dtype),
                 action_low=action_space.low.astype(float).tolist(),
                 action_high=action_space.high.astype(float).tolist())
-    with vector_hidden(cfg.nav.get("hidden")):
-        return instantiate(algo, _convert_="all")
+    if cfg.nav.get("hidden"):
+        algo["vector_hidden"] = [int(w) for w in cfg.nav.hidden]  # seed 000 publishes 800-600
+    return instantiate(algo, _convert_="all")
 
 
 def noise_at(step: int, start: float, end: float, decay_steps: int) -> float:

@@ -210,3 +210,11 @@ def test_benchmark_measure_reports_rate_and_load():
                   bf16=True)
     assert row["updates"] == 4 and row["updates_per_s"] > 0 and row["bf16"] is True
     assert "loadavg_before" in row and "loadavg_after" in row
+
+
+def test_vector_hidden_widths_are_config():
+    from driving.agents.td3 import TD3Agent
+
+    agent = TD3Agent([24], "vector", [-1.0, -1.0], [1.0, 1.0], vector_hidden=[800, 600])
+    widths = [m.out_features for m in agent.actor.head if hasattr(m, "out_features")]
+    assert widths == [800, 600, 2]

@@ -25,6 +25,8 @@ algo:
   # The paper's modified critic: a fully connected layer of action_hidden on the action.
   modified_critic: false
   action_hidden: 64
+  # MLP widths for vector observations (null: the paper's 400-300).
+  vector_hidden: null
   # bf16 autocast (CPU with AMX, or GPU) and channels_last convolutions.
   bf16: false
   channels_last: false

@@ -247,7 +247,8 @@ class Critic(nn.Module):
 def build_networks(obs_kind: str, obs_shape: Sequence[int], action_dim: int, num_q: int,
                    shared_encoder: bool = False, dropout: float = 0.0,
                    modified_critic: bool = False, action_hidden: int = 64,
-                   channels_last: bool = False) -> tuple[nn.Module, Actor, Critic]:
+                   channels_last: bool = False,
+                   vector_hidden: Sequence[int] | None = None) -> tuple[nn.Module, Actor, Critic]:
     """(encoder, actor, critic) for an observation kind.
 
     Separate encoders (the paper's networks): the returned encoder passes
@@ -263,7 +264,8 @@ def build_networks(obs_kind: str, obs_shape: Sequence[int], action_dim: int, num
             PIXEL_ACTOR_HIDDEN, PIXEL_CRITIC_STATE_HIDDEN, PIXEL_CRITIC_JOINT_HIDDEN)
         activation = "leaky_relu"
     elif obs_kind == "vector":
-        actor_hidden, state_hidden, joint_hidden = VECTOR_HIDDEN, (), VECTOR_HIDDEN
+        widths = tuple(int(w) for w in vector_hidden) if vector_hidden else VECTOR_HIDDEN
+        actor_hidden, state_hidden, joint_hidden = widths, (), widths
         activation, dropout = "relu", 0.0
     else:
         raise ValueError(f"unknown observation kind {obs_kind!r} (pixels or vector)")
