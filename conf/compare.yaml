@@ -7,7 +7,7 @@ window: 5        # running-average window of the reward curves (the paper's)
 reference: null  # controller: add the scripted PD expert, evaluated like the first run
 hydra:
   run:
-    dir: ${out}/.hydra_compare
+    dir: outputs/compare/${now:%Y-%m-%d_%H-%M-%S}
   output_subdir: null
   job:
     chdir: false
