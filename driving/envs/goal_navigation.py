@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import cv2
@@ -48,6 +48,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from driving.envs.params import params_from
 from driving.sim.collision import boxes_overlap
 from driving.sim.robot import (
     RobotParams,
@@ -84,15 +85,6 @@ class ObstacleParams:
     """Re-place the obstacles every episode (seed 000); false: one layout from layout_seed (seed 001)."""
     layout_seed: int = 0
     """Seed of the fixed layout."""
-
-
-def _dataclass_from(cls, node: Mapping | None, where: str):
-    node = dict(node or {})
-    names = {f.name for f in fields(cls)}
-    unknown = sorted(set(node) - names)
-    if unknown:
-        raise ValueError(f"{where}: unknown field(s) {unknown}; known: {sorted(names)}")
-    return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in node.items()})
 
 
 def floor_map(width_m: float, height_m: float) -> Map:
@@ -180,9 +172,9 @@ class GoalNavigationEnv(gym.Env):
         self.map = (map if isinstance(map, Map) else load_map(map) if map is not None
                     else floor_map(*arena_size))
         self.extent = self.map.extent
-        self.obstacle_params = _dataclass_from(ObstacleParams, obstacles, "env.obstacles")
+        self.obstacle_params = params_from(ObstacleParams, obstacles, "env.obstacles")
         self.sensor = RangeSensor(make_sensor_spec(**dict(sensor or {})))
-        self.robot = _dataclass_from(RobotParams, robot, "env.robot")
+        self.robot = params_from(RobotParams, robot, "env.robot")
         self.action_mode = action_mode
         self.max_linear_speed, self.max_angular_speed = float(max_linear_speed), float(max_angular_speed)
         self.dt = float(dt)
@@ -224,8 +216,8 @@ class GoalNavigationEnv(gym.Env):
             from driving.sim.camera import CameraParams
             from driving.sim.scene import RenderParams, Scene
 
-            self.scene = Scene(self.map, _dataclass_from(RenderParams, render, "env.render"),
-                               _dataclass_from(CameraParams, camera_params, "env.camera_params"),
+            self.scene = Scene(self.map, params_from(RenderParams, render, "env.render"),
+                               params_from(CameraParams, camera_params, "env.camera_params"),
                                obs_width, obs_height)
             self.world = RayWorld(self.scene.client, self.scene.offset)
         else:

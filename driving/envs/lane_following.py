@@ -17,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from driving.envs.params import params_from
 from driving.sim.camera import CameraParams
 from driving.sim.collision import boxes_overlap, proximity_penalty
 from driving.sim.robot import (
@@ -33,18 +34,6 @@ from rewards.state import StepState
 
 ACTION_MODES = ("wheels", "velocity_steering")
 SAFETY_RAD_MULT = 1.8  # gym-duckietown's safety-circle multiplier
-
-
-def _dataclass_from(cls, node: dict | None, where: str):
-    node = dict(node or {})
-    names = {f.name for f in fields(cls)}
-    unknown = sorted(set(node) - names)
-    if unknown:
-        raise ValueError(f"{where}: unknown field(s) {unknown}; known: {sorted(names)}")
-    for k, v in list(node.items()):
-        if isinstance(v, list):
-            node[k] = tuple(v)
-    return cls(**node)
 
 
 class LaneFollowingEnv(gym.Env):
@@ -97,9 +86,9 @@ class LaneFollowingEnv(gym.Env):
         self.start_pose = tuple(start_pose) if start_pose is not None else None
         self.start_lateral = float(start_lateral)
         self.start_angle = math.radians(start_angle_deg)
-        self.render_params = _dataclass_from(RenderParams, render, "env.render")
-        self.camera = _dataclass_from(CameraParams, camera, "env.camera")
-        self.robot = _dataclass_from(RobotParams, robot, "env.robot")
+        self.render_params = params_from(RenderParams, render, "env.render")
+        self.camera = params_from(CameraParams, camera, "env.camera")
+        self.robot = params_from(RobotParams, robot, "env.robot")
         self.observation_space = spaces.Box(0, 255, (obs_height, obs_width, 3), np.uint8)
         if action_mode == "wheels":
             self.action_space = spaces.Box(np.float32(wheel_low), np.float32(wheel_high), (2,), np.float32)
