@@ -3,8 +3,8 @@
 The paper's recipe: MSE between frame and reconstruction, Adam at 2e-4, 15
 epochs. Each epoch logs train and validation loss (train.jsonl / eval.jsonl in
 the run folder, the Python log, wandb), writes a grid of validation frames over
-their reconstructions to recon/epoch_XXX.png, and keeps checkpoints/best.pt, the
-checkpoint with the lowest validation loss so far.
+their reconstructions to recon/epoch_001.png, epoch_002.png, ..., and keeps
+checkpoints/best.pt, the checkpoint with the lowest validation loss so far.
 """
 
 from __future__ import annotations

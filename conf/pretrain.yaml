@@ -29,7 +29,7 @@ pretrain:
   channels_last: true
   # torch.set_num_threads for this job; null: leave torch's default.
   num_threads: null
-  # Validation frames in each epoch's reconstruction grid (recon/epoch_XXX.png).
+  # Validation frames in each epoch's reconstruction grid (recon/epoch_001.png, ...).
   grid_frames: 16
   grid_columns: 8
   # A tqdm bar with images/s.

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,6 +62,3 @@ class LaneFollowingController:
         wheels = wheels - over + under
         return np.clip(wheels, low, high).astype(np.float32)
 
-
-def angle_diff(a: float, b: float) -> float:
-    return math.atan2(math.sin(a - b), math.cos(a - b))

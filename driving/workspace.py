@@ -6,7 +6,7 @@ writes goes into its run folder:
     train.jsonl eval.jsonl    one record per training episode / per evaluation
     checkpoints/latest.pt     agent, optimisers, counters, RNG states, resolved config
     checkpoints/replay.pt     the replay buffer, only with replay.save=true
-    videos/step_XXXXXXXX.mp4  one episode of each evaluation (eval.video=true)
+    videos/step_00005000.mp4  one episode of each evaluation, named by step (eval.video=true)
     wandb/                    the wandb run (offline unless WANDB_MODE says otherwise)
 
 `train.resume=true` continues the run whose folder this is, from its last

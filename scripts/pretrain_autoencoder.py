@@ -1,7 +1,7 @@
 """Pretrain the frame autoencoder: python scripts/pretrain_autoencoder.py pretrain.data_dir=DIR.
 
 Writes into the Hydra run folder: train.jsonl / eval.jsonl (loss per epoch),
-recon/epoch_XXX.png (validation frames over their reconstructions) and
+recon/epoch_001.png, epoch_002.png, ... (validation frames over their reconstructions) and
 checkpoints/best.pt (for scripts/train.py obs=encoded obs.checkpoint=...).
 """
 

@@ -48,7 +48,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from driving.envs.params import params_from
+from driving.envs.params import checked_action, params_from
 from driving.sim.collision import boxes_overlap
 from driving.sim.robot import (
     RobotParams,
@@ -417,12 +417,7 @@ class GoalNavigationEnv(gym.Env):
         return False
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float32).reshape(-1)
-        if action.shape != (2,):
-            raise ValueError(f"action must have 2 values, got shape {action.shape}")
-        if not np.all(np.isfinite(action)):
-            raise ValueError(f"action must be finite, got {action}")
-        action = np.clip(action, -1.0, 1.0)
+        action = checked_action(action, -1.0, 1.0)
         v, omega, wheels = self._command(action)
         prev_distance = self._last.goal_distance if self._last is not None else 0.0
         x0, y0 = self.state.x, self.state.y

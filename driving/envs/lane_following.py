@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from driving.envs.params import params_from
+from driving.envs.params import checked_action, params_from
 from driving.sim.camera import CameraParams
 from driving.sim.collision import boxes_overlap, proximity_penalty
 from driving.sim.robot import (
@@ -183,26 +183,21 @@ class LaneFollowingEnv(gym.Env):
         return (v - half) / self.robot.max_wheel_speed, (v + half) / self.robot.max_wheel_speed
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float32).reshape(-1)
-        if action.shape != (2,):
-            raise ValueError(f"action must have 2 values, got shape {action.shape}")
-        if not np.all(np.isfinite(action)):
-            raise ValueError(f"action must be finite, got {action}")
-        action = np.clip(action, self.action_space.low, self.action_space.high)
+        action = checked_action(action, self.action_space.low, self.action_space.high)
         wl, wr = self._wheels(action)
         v, omega = wheel_velocities(wl, wr, self.robot)
         x0, y0 = self.state.x, self.state.y
         collided = off_road = False
         for _ in range(self.frame_skip):
-            self.state = integrate(self.state, v, omega, self.dt)
-            collided = self._collides(self.state.x, self.state.y, self.state.heading)
-            off_road = not self.geometry.on_road((self.state.x, self.state.y))
+            s = self.state = integrate(self.state, v, omega, self.dt)
+            collided = self._collides(s.x, s.y, s.heading)
+            lp, on_road = self.geometry.pose_and_road((s.x, s.y), s.heading)
+            off_road = not on_road
             if collided or off_road:
                 break
         self._steps += 1
-        x, y, h = self.state.x, self.state.y, self.state.heading
+        x, y = self.state.x, self.state.y
         self._trajectory.append((x, y))
-        lp = self.geometry.lane_pose((x, y), h)
         progress = 0.0
         if lp is not None:
             progress = (x - x0) * lp.tangent[0] + (y - y0) * lp.tangent[1]
@@ -230,7 +225,13 @@ class LaneFollowingEnv(gym.Env):
                          heading=s.heading, v=s.v, omega=s.omega, wheels=tuple(wheels),
                          action=action, progress=progress, tile=self._tile, new_tile=new_tile,
                          collided=collided, off_road=off_road, proximity_penalty=prox,
-                         max_steps=500, **lane)
+                         max_steps=self._max_steps, **lane)
+
+    @property
+    def _max_steps(self) -> int:
+        """The episode limit the registration's TimeLimit applies (500 by default)."""
+        spec = getattr(self, "spec", None)
+        return int(spec.max_episode_steps) if spec is not None and spec.max_episode_steps else 500
 
     def _info(self, state: StepState, terms: dict) -> dict:
         info = {f.name: getattr(state, f.name) for f in fields(state) if f.name != "extras"}

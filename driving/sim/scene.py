@@ -14,7 +14,6 @@ fallback; it samples the quad's own uv, laid out to match.
 from __future__ import annotations
 
 import logging
-import math
 import os
 import pkgutil
 import subprocess
@@ -339,6 +338,3 @@ class Scene:
     def __del__(self):
         self.close()
 
-
-def heading_quaternion(heading: float) -> tuple[float, float, float, float]:
-    return (0.0, 0.0, math.sin(heading / 2), math.cos(heading / 2))

@@ -173,16 +173,24 @@ class LaneGeometry:
                         (tx, ty), (float(closest[k, 0]), float(closest[k, 1])), k, on_road,
                         float(self.curvature[key][k, seg[k]]))
 
+    def pose_and_road(self, xy, heading: float) -> tuple[LanePose | None, bool]:
+        """(lane pose for `heading`, whether xy is on the road surface).
+
+        The road test does not depend on the heading; asking with the robot's
+        own heading lets the env's step use one lane-pose lookup for both.
+        """
+        pose = self.lane_pose(xy, heading)
+        if pose is None:
+            return None, False
+        if pose.on_road:
+            return pose, True
+        # The alignment pick may have chosen the far lane; check the other way too.
+        other = self.lane_pose(xy, heading + math.pi)
+        return pose, bool(other is not None and other.on_road)
+
     def on_road(self, xy) -> bool:
         """True on the road surface of a drivable tile (any heading)."""
-        pose = self.lane_pose(xy, 0.0)
-        if pose is None:
-            return False
-        if pose.on_road:
-            return True
-        # The alignment pick may have chosen the far lane; check the other way too.
-        other = self.lane_pose(xy, math.pi)
-        return bool(other is not None and other.on_road)
+        return self.pose_and_road(xy, 0.0)[1]
 
     def right_lane_samples(self, key: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
         return self.points[key], self.tangents[key]
