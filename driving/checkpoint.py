@@ -4,70 +4,185 @@ Written atomically (a temporary file in the same folder, fsync, os.replace), so 
 crash mid-write leaves the previous checkpoint intact. Read with
 `torch.load(weights_only=True)`, which is why random-number-generator states are
 stored as tensors and lists rather than as pickled objects.
+
+`save` keeps the previous version beside the new one (latest.pt -> latest.prev.pt,
+see `previous_path`), and `load_latest` falls back to it with a warning when the
+newest is corrupt or missing, so one bad file never leaves nothing to resume from.
+A resume checks what it loads: `require_keys` for the payload, `config_mismatch`
+for the settings the weights were trained with.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import pickle
 import random
-import tempfile
+import reprlib
+import struct
 import zipfile
-from collections.abc import Callable
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 import torch
 
+from driving.files import atomic_write, write_text
+
+__all__ = [
+    "CheckpointError", "RESUMABLE_KEYS", "atomic_write", "config_mismatch", "has_checkpoint",
+    "load", "load_latest", "previous_path", "require_keys", "rng_state", "save",
+    "set_rng_state", "write_text",
+]
+
+log = logging.getLogger(__name__)
+
+# What torch.load(weights_only=True) raises on bytes that are not a checkpoint: a
+# text file reaches the legacy unpickler (KeyError: 101 for an "e"), YAML an
+# IndexError, a truncated zip a RuntimeError, an empty file EOFError.
+_UNREADABLE = (RuntimeError, EOFError, OSError, pickle.UnpicklingError, zipfile.BadZipFile,
+               ValueError, LookupError, TypeError, AttributeError, struct.error)
+
+# Settings a resumed run may change without making the saved weights wrong.
+RESUMABLE_KEYS = ("train.total_steps", "train.resume", "train.progress", "logger", "eval",
+                  "checkpoint", "device", "hydra")
+
 
 class CheckpointError(RuntimeError):
-    """A checkpoint that cannot be read."""
+    """A checkpoint that cannot be read, or that is not what the reader needs."""
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[IO[bytes]], None]) -> Path:
-    """Call write(f) on a temporary file beside `path`, fsync, then rename it over `path`.
-
-    A crash or a full disk leaves the previous file intact, never a half-written one.
-    """
+def previous_path(path: str | os.PathLike) -> Path:
+    """Where `save` keeps the version before `path`: latest.pt -> latest.prev.pt."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are meant to be shared
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return path.with_name(f"{path.stem}.prev{path.suffix}")
 
 
-def write_text(path: str | os.PathLike, text: str) -> Path:
-    """Atomically write a text file (result files, reports, manifests)."""
-    return atomic_write(path, lambda f: f.write(text.encode()))
+def has_checkpoint(path: str | os.PathLike) -> bool:
+    """Whether `load_latest(path)` has a file to try: `path` or its previous version."""
+    return Path(path).is_file() or previous_path(path).is_file()
 
 
-def save(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
-    return atomic_write(path, lambda f: torch.save(payload, f))
+def save(path: str | os.PathLike, payload: dict[str, Any], keep_previous: bool = True) -> Path:
+    """Write `payload` atomically; with keep_previous, the file it replaces becomes
+    `previous_path(path)` (renamed only once the new one is fully on disk)."""
+    return atomic_write(path, lambda f: torch.save(payload, f),
+                        previous=previous_path(path) if keep_previous else None)
 
 
-def load(path: str | os.PathLike, map_location: str | torch.device = "cpu") -> dict[str, Any]:
+def require_keys(state: Any, keys: Iterable[str], path: str | os.PathLike) -> None:
+    """Raise CheckpointError naming `path` unless `state` is a dict holding every key."""
+    if not isinstance(state, dict):
+        raise CheckpointError(f"checkpoint {path} holds a {type(state).__name__}, not the "
+                              "dict of state that checkpoint.save writes")
+    missing = [k for k in keys if k not in state]
+    if missing:
+        raise CheckpointError(f"checkpoint {path} lacks {missing} (it has {sorted(state)}): "
+                              "not a checkpoint of this kind, or from an older version")
+
+
+def load(path: str | os.PathLike, map_location: str | torch.device = "cpu",
+         keys: Iterable[str] = ()) -> dict[str, Any]:
+    """The payload `save` wrote to `path`, checked to hold `keys`; CheckpointError otherwise."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
     try:
-        return torch.load(path, map_location=map_location, weights_only=True)
-    except (RuntimeError, EOFError, OSError, pickle.UnpicklingError, zipfile.BadZipFile,
-            ValueError) as err:
+        state = torch.load(path, map_location=map_location, weights_only=True)
+    except _UNREADABLE as err:
         raise CheckpointError(
             f"checkpoint {path} is corrupt or not a checkpoint (delete it, or resume from "
             f"another): {type(err).__name__}: {err}"
         ) from err
+    require_keys(state, keys, path)
+    return state
+
+
+def load_latest(path: str | os.PathLike, map_location: str | torch.device = "cpu",
+                keys: Iterable[str] = ()) -> tuple[dict[str, Any], Path]:
+    """Load `path`, or its previous version where `path` is missing or bad; return
+    (payload, the file it came from).
+
+    The fallback logs a warning naming both files. CheckpointError where neither
+    holds a readable checkpoint with `keys`, with the reason for each.
+    """
+    path, previous = Path(path), previous_path(path)
+    keys = tuple(keys)
+    try:
+        return load(path, map_location, keys), path
+    except CheckpointError as err:
+        if not previous.is_file():
+            raise
+        latest_error = err
+    try:
+        state = load(previous, map_location, keys)
+    except CheckpointError as err:
+        raise CheckpointError(f"no usable checkpoint: {latest_error}; and the previous one: "
+                              f"{err}") from err
+    why = "does not exist" if not path.exists() else f"is unusable ({latest_error})"
+    log.warning("checkpoint %s %s: loading the previous one, %s, instead (the run repeats "
+                "the steps since)", path, why, previous)
+    return state, previous
+
+
+def _flatten(value: Any, prefix: str, out: dict[str, Any]) -> None:
+    if isinstance(value, Mapping) and value:
+        for key, item in value.items():
+            _flatten(item, f"{prefix}.{key}" if prefix else str(key), out)
+    else:
+        out[prefix] = value
+
+
+def _ignored(key: str, ignore: Sequence[str]) -> bool:
+    return any(key == pattern or key.startswith(pattern + ".") for pattern in ignore)
+
+
+_ABSENT = object()
+_short = reprlib.Repr()
+_short.maxstring, _short.maxother, _short.maxlist, _short.maxdict = 80, 80, 8, 6
+
+
+def config_mismatch(saved: Mapping[str, Any], current: Mapping[str, Any],
+                    keys: Sequence[str] | None = ("algo", "obs", "env", "reward"),
+                    ignore: Sequence[str] = RESUMABLE_KEYS) -> list[str]:
+    """What differs between a checkpoint's resolved config and this run's, one line each.
+
+    Compares the top-level sections `keys` (every section of either where None),
+    flattened to dotted keys; lines read `algo._target_: 'a.TD3Agent' -> 'a.DDPGAgent'`
+    (saved -> current; `(absent)` where one side lacks the key). Keys under `ignore`
+    (dotted prefixes, RESUMABLE_KEYS by default) may change on resume and are skipped.
+    Lists are compared whole. An empty list means the weights fit this run.
+    """
+    sections = sorted(set(saved) | set(current)) if keys is None else list(keys)
+    flat_saved: dict[str, Any] = {}
+    flat_current: dict[str, Any] = {}
+    for section in sections:
+        if section in saved:
+            _flatten(saved[section], section, flat_saved)
+        if section in current:
+            _flatten(current[section], section, flat_current)
+    lines = []
+    for key in sorted(set(flat_saved) | set(flat_current)):
+        if _ignored(key, ignore):
+            continue
+        old, new = flat_saved.get(key, _ABSENT), flat_current.get(key, _ABSENT)
+        if (old == new and type(old) is type(new)) or _numbers_equal(old, new):
+            continue
+        lines.append(f"{key}: {_show(old)} -> {_show(new)}")
+    return lines
+
+
+def _numbers_equal(a: Any, b: Any) -> bool:
+    # 1 and 1.0 are the same setting once YAML or a CLI override has typed it either way;
+    # True and 1 are not.
+    numbers = (int, float)
+    return (isinstance(a, numbers) and isinstance(b, numbers) and not isinstance(a, bool)
+            and not isinstance(b, bool) and a == b)
+
+
+def _show(value: Any) -> str:
+    return "(absent)" if value is _ABSENT else _short.repr(value)
 
 
 def rng_state() -> dict[str, Any]:

@@ -5,6 +5,20 @@ its `step`; they are the source of truth that compare_runs and reports read.
 wandb mirrors them under `train/...` and `eval/...`. Its mode comes from the
 environment (`WANDB_MODE`), and is `logger.mode` (offline by default) where the
 environment does not set one; tests set `disabled`.
+
+A run folder holds one history, never two mixed:
+
+- A resumed run (`resume_step` set: the step of the checkpoint it loaded) keeps
+  the records up to that step and drops the later ones, which it is about to
+  repeat. A torn last line (a crash mid-write) is cut with a warning naming the
+  file; a bad line before the last raises `JsonlError` naming file and line.
+- A new run (`resume_step=None`, which includes a resume whose checkpoint is
+  gone) in a folder that already holds a history moves it aside, into
+  `previous/<YYYYmmdd-HHMMSS>/`, with a warning, and starts empty. What moves
+  is `HISTORY`: the records, the wandb run id, and `checkpoints/` and `videos/`,
+  because an old checkpoint left in place would become the new run's fallback
+  (latest.prev.pt) and eval records name their videos by relative path. Nothing
+  is deleted; moving it back by hand restores the old run.
 """
 
 from __future__ import annotations
@@ -13,12 +27,19 @@ import json
 import logging
 import math
 import os
+import time
 from pathlib import Path
 from typing import Any
+
+from driving.files import read_jsonl, write_text
+
+__all__ = ["HISTORY", "KINDS", "Logger", "move_history_aside", "read_jsonl"]
 
 log = logging.getLogger(__name__)
 
 KINDS = ("train", "eval")
+# What one run leaves in its folder and a new run must not inherit (see the docstring).
+HISTORY = ("train.jsonl", "eval.jsonl", "wandb_id.txt", "checkpoints", "videos")
 
 
 def _clean(value: Any) -> Any:
@@ -28,12 +49,35 @@ def _clean(value: Any) -> Any:
     return value
 
 
-def read_jsonl(path: str | os.PathLike) -> list[dict[str, Any]]:
-    path = Path(path)
-    if not path.exists():
-        return []
-    with open(path) as f:
-        return [json.loads(line) for line in f if line.strip()]
+def _holds_something(path: Path) -> bool:
+    if path.is_dir():
+        return any(path.iterdir())
+    return path.is_file() and path.stat().st_size > 0
+
+
+def move_history_aside(run_dir: str | os.PathLike) -> Path | None:
+    """Move what `HISTORY` names out of `run_dir` into `run_dir/previous/<time>/`.
+
+    Returns that folder, or None where the run folder held no history (missing
+    or empty files and folders do not count, and stay where they are).
+    """
+    run_dir = Path(run_dir)
+    found = [name for name in HISTORY if _holds_something(run_dir / name)]
+    if not found:
+        return None
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for attempt in range(1000):
+        target = run_dir / "previous" / (stamp if attempt == 0 else f"{stamp}-{attempt}")
+        try:
+            target.mkdir(parents=True)
+            break
+        except FileExistsError:
+            continue
+    else:
+        raise FileExistsError(f"{run_dir / 'previous'} holds 1000 folders named {stamp}*")
+    for name in found:
+        os.replace(run_dir / name, target / name)  # a rename: same file system, atomic
+    return target
 
 
 class Logger:
@@ -43,20 +87,31 @@ class Logger:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         if resume_step is not None:
             self._drop_after(resume_step)
+        else:
+            moved = move_history_aside(self.run_dir)
+            if moved is not None:
+                log.warning("run folder %s already held another run's records; moved them to %s "
+                            "so the two histories do not mix (to continue that run instead, "
+                            "move them back and resume)", self.run_dir, moved)
         self._files = {kind: open(self.run_dir / f"{kind}.jsonl", "a") for kind in KINDS}
         self._wandb_run = None
         if cfg.get("wandb", True):
             self._wandb_run = self._init_wandb(cfg, config, resume=resume_step is not None)
 
     def _drop_after(self, step: int) -> None:
-        """A resumed run repeats the steps after its checkpoint: forget their records."""
+        """A resumed run repeats the steps after its checkpoint: forget their records.
+
+        Also cuts a torn last line (read_jsonl leaves it out), so that appending
+        does not glue the next record onto it.
+        """
         for kind in KINDS:
             path = self.run_dir / f"{kind}.jsonl"
-            rows = read_jsonl(path)
-            kept = [row for row in rows if row.get("step", 0) <= step]
-            if len(kept) != len(rows):
-                with open(path, "w") as f:
-                    f.writelines(json.dumps(row) + "\n" for row in kept)
+            if not path.exists():
+                continue
+            kept = [row for row in read_jsonl(path) if row.get("step", 0) <= step]
+            text = "".join(json.dumps(row) + "\n" for row in kept)
+            if path.read_bytes() != text.encode():
+                write_text(path, text)
 
     def _init_wandb(self, cfg: Any, config: dict[str, Any] | None, resume: bool):
         os.environ.setdefault("WANDB_MODE", cfg.get("mode", "offline"))
@@ -71,7 +126,7 @@ class Logger:
             id=run_id, resume="allow" if run_id else None,
         )
         if run.id:
-            id_file.write_text(run.id)
+            write_text(id_file, run.id)
         log.info("wandb: mode %s, run %s", os.environ["WANDB_MODE"], run.id)
         return run
 

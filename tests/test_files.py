@@ -1,0 +1,107 @@
+"""driving.files: atomic writes and JSON-lines records that survive a crash."""
+
+from __future__ import annotations
+
+import ast
+import logging
+import sys
+from pathlib import Path
+
+import pytest
+
+import driving.files
+from driving import checkpoint, logger
+from driving.files import JsonlError, atomic_write, read_jsonl, write_text
+
+
+def test_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
+    path = write_text(tmp_path / "result.json", "old")
+
+    def dies_mid_write(f):
+        f.write(b"half of the new")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(path, dies_mid_write)
+    assert path.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["result.json"]
+
+
+def test_write_makes_missing_folders_and_shareable_files(tmp_path):
+    path = write_text(tmp_path / "a" / "b" / "report.md", "text")
+    assert path.read_text() == "text"
+    assert path.stat().st_mode & 0o777 == 0o644
+
+
+def test_previous_keeps_the_replaced_version(tmp_path):
+    path, previous = tmp_path / "latest.pt", tmp_path / "latest.prev.pt"
+    atomic_write(path, lambda f: f.write(b"1"), previous=previous)
+    assert not previous.exists()  # nothing to keep yet
+    atomic_write(path, lambda f: f.write(b"2"), previous=previous)
+    atomic_write(path, lambda f: f.write(b"3"), previous=previous)
+    assert path.read_bytes() == b"3" and previous.read_bytes() == b"2"
+
+
+def test_previous_is_untouched_when_the_new_write_fails(tmp_path):
+    path, previous = tmp_path / "latest.pt", tmp_path / "latest.prev.pt"
+    for content in (b"1", b"2"):
+        atomic_write(path, lambda f, c=content: f.write(c), previous=previous)
+
+    def fails(f):
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        atomic_write(path, fails, previous=previous)
+    assert path.read_bytes() == b"2" and previous.read_bytes() == b"1"
+
+
+def test_missing_records_file_reads_as_no_records(tmp_path):
+    assert read_jsonl(tmp_path / "train.jsonl") == []
+
+
+def test_records_skip_blank_lines(tmp_path):
+    path = write_text(tmp_path / "eval.jsonl", '{"step": 1}\n\n{"step": 2}\n')
+    assert read_jsonl(path) == [{"step": 1}, {"step": 2}]
+
+
+def test_torn_last_line_is_left_out_with_a_warning_naming_the_file(tmp_path, caplog):
+    path = write_text(tmp_path / "train.jsonl", '{"step": 1}\n{"step": 2}\n{"step": 3, "lo')
+    with caplog.at_level(logging.WARNING):
+        assert read_jsonl(path) == [{"step": 1}, {"step": 2}]
+    assert str(path) in caplog.text and "line 3" in caplog.text and "torn" in caplog.text
+    assert path.read_text().endswith('"lo')  # reading never edits the file
+
+
+def test_torn_multibyte_character_on_the_last_line_counts_as_torn(tmp_path, caplog):
+    path = tmp_path / "train.jsonl"
+    path.write_bytes(b'{"step": 1}\n{"map": "caf' + "\u00e9".encode()[:1])
+    with caplog.at_level(logging.WARNING):
+        assert read_jsonl(path) == [{"step": 1}]
+    assert str(path) in caplog.text
+
+
+def test_bad_line_in_the_middle_fails_naming_file_and_line(tmp_path):
+    path = write_text(tmp_path / "eval.jsonl", '{"step": 1}\n{"step": 2, "x\n{"step": 3}\n')
+    with pytest.raises(JsonlError, match=r"eval\.jsonl, line 2"):
+        read_jsonl(path)
+
+
+def test_a_line_that_is_json_but_not_an_object_is_not_a_record(tmp_path):
+    path = write_text(tmp_path / "eval.jsonl", '[1, 2]\n{"step": 3}\n')
+    with pytest.raises(JsonlError, match="line 1"):
+        read_jsonl(path)
+
+
+def test_the_old_modules_hand_out_the_same_functions_not_copies():
+    assert checkpoint.atomic_write is atomic_write
+    assert checkpoint.write_text is write_text
+    assert logger.read_jsonl is read_jsonl
+
+
+def test_files_is_the_bottom_layer_and_imports_only_the_standard_library():
+    tree = ast.parse(Path(driving.files.__file__).read_text())
+    imported = {alias.name.split(".")[0] for node in ast.walk(tree)
+                if isinstance(node, ast.Import) for alias in node.names}
+    imported |= {node.module.split(".")[0] for node in ast.walk(tree)
+                 if isinstance(node, ast.ImportFrom) and node.module}
+    assert imported <= set(sys.stdlib_module_names) | {"__future__"}, imported

@@ -1,0 +1,307 @@
+"""A run folder holds one history: records never mix, torn lines are cut, checkpoints
+keep their previous version and say what is wrong with them."""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import pytest
+import torch
+
+from driving import checkpoint
+from driving.checkpoint import CheckpointError, config_mismatch
+from driving.files import JsonlError, read_jsonl
+from driving.logger import Logger
+
+NO_WANDB = {"wandb": False}
+
+
+def write_run(run_dir, steps, kinds=("train", "eval")):
+    logger = Logger(run_dir, NO_WANDB)
+    for step in steps:
+        for kind in kinds:
+            logger.log(kind, {"episode_reward": float(step)}, step)
+    logger.close()
+
+
+def steps_in(path):
+    return [row["step"] for row in read_jsonl(path)]
+
+
+# -- records -----------------------------------------------------------------------------
+def test_a_new_run_moves_the_old_records_aside_instead_of_appending(tmp_path, caplog):
+    write_run(tmp_path, [100, 200, 300])
+    (tmp_path / "checkpoints").mkdir()
+    (tmp_path / "checkpoints" / "latest.pt").write_bytes(b"old run")
+    with caplog.at_level(logging.WARNING):
+        write_run(tmp_path, [10, 20])
+    assert steps_in(tmp_path / "train.jsonl") == [10, 20]
+    assert steps_in(tmp_path / "eval.jsonl") == [10, 20]
+    [previous] = (tmp_path / "previous").iterdir()
+    assert str(previous) in caplog.text
+    assert steps_in(previous / "train.jsonl") == [100, 200, 300]
+    assert steps_in(previous / "eval.jsonl") == [100, 200, 300]
+    # The old checkpoint goes too, so it can never become the new run's fallback.
+    assert (previous / "checkpoints" / "latest.pt").read_bytes() == b"old run"
+    assert not (tmp_path / "checkpoints").exists()
+
+
+def test_two_fresh_starts_keep_both_old_histories(tmp_path):
+    write_run(tmp_path, [1])
+    write_run(tmp_path, [2])
+    write_run(tmp_path, [3])
+    kept = sorted(steps_in(p / "train.jsonl") for p in (tmp_path / "previous").iterdir())
+    assert kept == [[1], [2]] and steps_in(tmp_path / "train.jsonl") == [3]
+
+
+def test_an_empty_folder_or_empty_record_files_move_nothing(tmp_path):
+    (tmp_path / "train.jsonl").touch()
+    write_run(tmp_path, [5])
+    assert not (tmp_path / "previous").exists()
+    assert steps_in(tmp_path / "train.jsonl") == [5]
+
+
+def test_a_resume_keeps_records_up_to_its_step_and_moves_nothing(tmp_path):
+    write_run(tmp_path, [100, 200, 300])
+    logger = Logger(tmp_path, NO_WANDB, resume_step=200)
+    logger.log("train", {}, 300)
+    logger.close()
+    assert steps_in(tmp_path / "train.jsonl") == [100, 200, 300]
+    assert steps_in(tmp_path / "eval.jsonl") == [100, 200]
+    assert not (tmp_path / "previous").exists()
+
+
+def test_a_resume_cuts_a_torn_last_line_with_a_warning_naming_the_file(tmp_path, caplog):
+    write_run(tmp_path, [100, 200])
+    train = tmp_path / "train.jsonl"
+    with open(train, "a") as f:
+        f.write('{"step": 300, "episode_rew')  # killed mid-write
+    with caplog.at_level(logging.WARNING):
+        logger = Logger(tmp_path, NO_WANDB, resume_step=200)
+    assert str(train) in caplog.text
+    logger.log("train", {"episode_reward": 3.0}, 300)
+    logger.close()
+    # The next record starts on its own line, not glued onto the torn one.
+    assert [json.loads(line)["step"] for line in train.read_text().splitlines()] == [100, 200, 300]
+
+
+def test_a_resume_refuses_a_torn_line_in_the_middle_naming_file_and_line(tmp_path):
+    write_run(tmp_path, [100, 200])
+    eval_path = tmp_path / "eval.jsonl"
+    lines = eval_path.read_text().splitlines()
+    eval_path.write_text("\n".join([lines[0][:-5], lines[1]]) + "\n")
+    with pytest.raises(JsonlError, match=r"eval\.jsonl, line 1"):
+        Logger(tmp_path, NO_WANDB, resume_step=200)
+    assert eval_path.read_text().splitlines()[1] == lines[1]  # left as it was, for a person
+
+
+def test_a_resume_with_nothing_to_cut_leaves_the_files_byte_identical(tmp_path):
+    write_run(tmp_path, [100, 200])
+    before = {kind: (tmp_path / f"{kind}.jsonl").stat().st_mtime_ns for kind in ("train", "eval")}
+    Logger(tmp_path, NO_WANDB, resume_step=200).close()
+    after = {kind: (tmp_path / f"{kind}.jsonl").stat().st_mtime_ns for kind in ("train", "eval")}
+    assert before == after
+
+
+# -- checkpoints -------------------------------------------------------------------------
+def payload(step):
+    return {"step": step, "agent": {"w": torch.full((3,), float(step))}}
+
+
+def test_save_keeps_the_previous_checkpoint(tmp_path):
+    path = tmp_path / "checkpoints" / "latest.pt"
+    for step in (1, 2, 3):
+        checkpoint.save(path, payload(step))
+    assert checkpoint.load(path)["step"] == 3
+    assert checkpoint.load(checkpoint.previous_path(path))["step"] == 2
+    assert checkpoint.previous_path(path).name == "latest.prev.pt"
+    assert sorted(p.name for p in path.parent.iterdir()) == ["latest.prev.pt", "latest.pt"]
+
+
+def test_save_without_keep_previous_keeps_one_file(tmp_path):
+    path = tmp_path / "replay.pt"
+    checkpoint.save(path, payload(1), keep_previous=False)
+    checkpoint.save(path, payload(2), keep_previous=False)
+    assert [p.name for p in tmp_path.iterdir()] == ["replay.pt"]
+
+
+def test_load_latest_reads_latest_when_it_is_good(tmp_path):
+    path = tmp_path / "latest.pt"
+    checkpoint.save(path, payload(1))
+    checkpoint.save(path, payload(2))
+    state, source = checkpoint.load_latest(path, keys=("step", "agent"))
+    assert state["step"] == 2 and source == path
+
+
+def test_load_latest_falls_back_to_previous_when_latest_is_corrupt(tmp_path, caplog):
+    path = tmp_path / "latest.pt"
+    checkpoint.save(path, payload(1))
+    checkpoint.save(path, payload(2))
+    path.write_bytes(path.read_bytes()[:100])  # truncated
+    with caplog.at_level(logging.WARNING):
+        state, source = checkpoint.load_latest(path)
+    assert state["step"] == 1 and source == checkpoint.previous_path(path)
+    assert str(path) in caplog.text and str(checkpoint.previous_path(path)) in caplog.text
+
+
+def test_load_latest_falls_back_when_latest_vanished_between_renames(tmp_path, caplog):
+    path = tmp_path / "latest.pt"
+    checkpoint.save(path, payload(1))
+    checkpoint.save(path, payload(2))
+    path.unlink()
+    assert checkpoint.has_checkpoint(path)
+    with caplog.at_level(logging.WARNING):
+        state, _ = checkpoint.load_latest(path)
+    assert state["step"] == 1 and "does not exist" in caplog.text
+
+
+def test_load_latest_falls_back_when_latest_lacks_the_keys(tmp_path):
+    path = tmp_path / "latest.pt"
+    checkpoint.save(path, payload(1))
+    checkpoint.save(path, {"something": "else"})
+    state, _ = checkpoint.load_latest(path, keys=("step", "agent"))
+    assert state["step"] == 1
+
+
+def test_load_latest_names_both_files_when_neither_is_usable(tmp_path):
+    path = tmp_path / "latest.pt"
+    checkpoint.save(path, payload(1))
+    checkpoint.save(path, payload(2))
+    path.write_text("junk")
+    checkpoint.previous_path(path).write_bytes(b"")
+    with pytest.raises(CheckpointError) as err:
+        checkpoint.load_latest(path)
+    assert "latest.pt" in str(err.value) and "latest.prev.pt" in str(err.value)
+
+
+def test_load_latest_without_any_file_says_it_does_not_exist(tmp_path):
+    assert not checkpoint.has_checkpoint(tmp_path / "latest.pt")
+    with pytest.raises(CheckpointError, match="does not exist"):
+        checkpoint.load_latest(tmp_path / "latest.pt")
+
+
+@pytest.mark.parametrize("junk", [
+    b"hello world\nthis is a text file\n",  # KeyError: 101 before
+    b"seed: 0\nalgo: td3\n",  # IndexError
+    b"",  # EOFError
+    b'{"step": 1}',  # UnpicklingError
+    bytes(range(256)) * 8,
+    b"\0" * 1000,  # "legacy .tar format" RuntimeError
+], ids=["text", "yaml", "empty", "json", "bytes", "zeros"])
+def test_junk_as_a_checkpoint_is_a_checkpoint_error_naming_the_file(tmp_path, junk):
+    path = tmp_path / "latest.pt"
+    path.write_bytes(junk)
+    with pytest.raises(CheckpointError, match="latest.pt"):
+        checkpoint.load(path)
+
+
+def test_a_checkpoint_that_is_not_a_dict_is_refused(tmp_path):
+    path = tmp_path / "weights.pt"
+    torch.save(torch.zeros(3), path)
+    with pytest.raises(CheckpointError, match=r"weights\.pt holds a Tensor"):
+        checkpoint.load(path, keys=("agent",))
+
+
+def test_require_keys_names_the_file_and_the_missing_keys(tmp_path):
+    with pytest.raises(CheckpointError, match=r"ae\.pt lacks \['agent', 'rng'\]"):
+        checkpoint.require_keys({"step": 1, "model": {}}, ["agent", "step", "rng"],
+                                tmp_path / "ae.pt")
+    checkpoint.require_keys({"agent": {}, "step": 1}, ["agent", "step"], tmp_path / "ok.pt")
+
+
+# -- config comparison -------------------------------------------------------------------
+def run_config(**changes):
+    cfg = {
+        "algo": {"_target_": "driving.agents.td3.TD3Agent", "lr": 1e-3, "hidden": [400, 300],
+                 "policy_delay": 2},
+        "obs": {"height": 120, "width": 160},
+        "env": {"id": "DuckieLane-v0", "kwargs": {"map": "loop", "dt": 0.05}},
+        "reward": {"weights": {"progress": 1.0, "collision": -10.0}},
+        "train": {"total_steps": 1000, "resume": False, "progress": True, "start_steps": 100},
+        "eval": {"every": 100}, "logger": {"mode": "offline"}, "checkpoint": {"every": 100},
+        "device": "cpu", "hydra": {"run": {"dir": "outputs/a"}}, "seed": 0,
+    }
+    for dotted, value in changes.items():
+        *parents, leaf = dotted.split("__")
+        node = cfg
+        for key in parents:
+            node = node[key]
+        if value is DROP:
+            del node[leaf]
+        else:
+            node[leaf] = value
+    return cfg
+
+
+DROP = object()
+
+
+def test_the_same_config_has_no_mismatch():
+    assert config_mismatch(run_config(), run_config()) == []
+
+
+def test_another_algorithm_is_named_with_saved_and_current_target():
+    saved = run_config()
+    current = run_config(algo___target_="driving.agents.ddpg.DDPGAgent", algo__policy_delay=DROP)
+    assert config_mismatch(saved, current) == [
+        "algo._target_: 'driving.agents.td3.TD3Agent' -> 'driving.agents.ddpg.DDPGAgent'",
+        "algo.policy_delay: 2 -> (absent)",
+    ]
+
+
+def test_nested_env_and_reward_changes_are_reported_by_dotted_key():
+    current = run_config(env__kwargs__map="zigzag", reward__weights__collision=-5.0,
+                         obs__width=80)
+    assert config_mismatch(run_config(), current) == [
+        "env.kwargs.map: 'loop' -> 'zigzag'",
+        "obs.width: 160 -> 80",
+        "reward.weights.collision: -10.0 -> -5.0",
+    ]
+
+
+def test_a_key_only_the_current_run_has_is_reported_as_absent_before():
+    current = run_config(algo__tau=0.005)
+    assert config_mismatch(run_config(), current) == ["algo.tau: (absent) -> 0.005"]
+
+
+def test_lists_are_compared_whole():
+    current = run_config(algo__hidden=[800, 600])
+    assert config_mismatch(run_config(), current) == ["algo.hidden: [400, 300] -> [800, 600]"]
+
+
+def test_an_int_and_the_same_float_are_the_same_setting_but_a_bool_is_not():
+    assert config_mismatch(run_config(obs__width=160.0), run_config()) == []
+    assert config_mismatch(run_config(algo__policy_delay=True),
+                           run_config(algo__policy_delay=1)) == ["algo.policy_delay: True -> 1"]
+
+
+def test_settings_a_resume_may_change_are_ignored_even_when_every_section_is_compared():
+    current = run_config(train__total_steps=5000, train__resume=True, train__progress=False,
+                         eval__every=50, logger__mode="disabled", checkpoint__every=10,
+                         device="cuda", hydra__run={"dir": "outputs/b"})
+    assert config_mismatch(run_config(), current, keys=None) == []
+
+
+def test_sections_outside_keys_are_not_compared_unless_asked():
+    current = run_config(train__start_steps=5, seed=1)
+    assert config_mismatch(run_config(), current) == []
+    assert config_mismatch(run_config(), current, keys=None) == [
+        "seed: 0 -> 1", "train.start_steps: 100 -> 5"]
+    assert config_mismatch(run_config(), current, keys=("train",)) == [
+        "train.start_steps: 100 -> 5"]
+
+
+def test_a_missing_section_is_one_absent_line_per_key():
+    saved = run_config()
+    current = run_config(reward=DROP)
+    assert config_mismatch(saved, current) == [
+        "reward.weights.collision: -10.0 -> (absent)",
+        "reward.weights.progress: 1.0 -> (absent)",
+    ]
+
+
+def test_long_values_are_shortened_in_the_message():
+    current = run_config(env__kwargs__map="x" * 500)
+    [line] = config_mismatch(run_config(), current)
+    assert len(line) < 200 and line.startswith("env.kwargs.map: 'loop' -> 'xxx")
