@@ -10,13 +10,18 @@ Layout of a collection folder (scripts/collect_frames.py writes it):
 Shards are numbered across the collection and each one goes wholly to one split
 (`split_of`), so train and validation frames never come from the same stretch
 of driving. A shard is written to a temporary file and renamed into place, so a
-file named `shard_*.npz` is always complete.
+file named `shard_*.npz` is complete when written; reading one that was damaged
+since (truncated, emptied, overwritten) raises ShardError naming the file, and a
+resumed collection checks every shard it would keep (`complete_shards`).
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import os
+import zipfile
+import zlib
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -24,10 +29,17 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from driving.checkpoint import atomic_write, write_text
+from driving.files import atomic_write, write_text
+
+log = logging.getLogger(__name__)
 
 SPLITS = ("train", "val")
 FIELDS = ("frames", "map", "pose", "lane", "tile", "source")
+MANIFEST = "manifest.json"
+
+
+class ShardError(OSError):
+    """A frame shard that cannot be read or does not hold what it should."""
 
 
 def split_of(shard: int, val_fraction: float) -> str:
@@ -58,13 +70,48 @@ def write_shard(path: str | os.PathLike, **arrays: np.ndarray) -> Path:
 
 
 def read_shard(path: str | os.PathLike, frames: bool = True) -> dict[str, np.ndarray]:
-    """A shard's arrays (frames left out when frames=False: the metadata is small)."""
+    """A shard's arrays (frames left out when frames=False: the metadata is small).
+
+    ShardError naming the file where it is empty, truncated, corrupt (a zip CRC or
+    zlib error while inflating) or lacks a field.
+    """
     try:
         with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in FIELDS if k not in z.files]
+            if missing:
+                raise ShardError(f"frame shard {path} lacks fields {missing}; delete it and run "
+                                 "the collector again to rewrite it")
             return {k: z[k] for k in z.files if frames or k != "frames"}
-    except (OSError, ValueError, KeyError) as err:
-        raise OSError(f"frame shard {path} is unreadable ({type(err).__name__}: {err}); "
-                      "delete it and run the collector again to rewrite it") from err
+    except ShardError:
+        raise
+    # np.load raises EOFError on an empty file, BadZipFile on a truncated one,
+    # zlib.error or BadZipFile (bad CRC) on damaged compressed data.
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+        raise ShardError(f"frame shard {path} is unreadable ({type(err).__name__}: {err}); "
+                         "delete it and run the collector again to rewrite it") from err
+
+
+def check_shard(path: str | os.PathLike, frames: int | None = None,
+                frame_shape: Sequence[int] | None = None) -> None:
+    """Read the whole shard at `path` (so every CRC is checked) and check that it holds
+    `frames` frames of `frame_shape` [H, W, C] in uint8, with every field that long.
+
+    ShardError naming the file and what is wrong otherwise.
+    """
+    shard = read_shard(path)
+    images = shard["frames"]
+    if images.dtype != np.uint8 or images.ndim != 4:
+        raise ShardError(f"frame shard {path}: frames are {images.dtype} {images.shape}, "
+                         "not uint8 [N, H, W, C]")
+    if frames is not None and len(images) != frames:
+        raise ShardError(f"frame shard {path} holds {len(images)} frames, the manifest "
+                         f"says {frames}")
+    if frame_shape is not None and list(images.shape[1:]) != list(frame_shape):
+        raise ShardError(f"frame shard {path} holds frames of shape {list(images.shape[1:])}, "
+                         f"the manifest says {list(frame_shape)}")
+    lengths = {k: len(v) for k, v in shard.items() if len(v) != len(images)}
+    if lengths:
+        raise ShardError(f"frame shard {path}: {len(images)} frames but field lengths {lengths}")
 
 
 def remove_partial(root: str | os.PathLike) -> list[Path]:
@@ -75,10 +122,47 @@ def remove_partial(root: str | os.PathLike) -> list[Path]:
     return left
 
 
-def complete_shards(root: str | os.PathLike, val_fraction: float) -> int:
-    """How many shards, counting from 0, are complete (a collection resumes after them)."""
+def read_manifest(root: str | os.PathLike) -> dict | None:
+    """The settings `write_manifest` recorded under `root`, or None where there are none."""
+    path = Path(root) / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except ValueError as err:
+        raise ValueError(f"{path} is not valid JSON ({err}): restore it or start a new "
+                         "out_dir") from err
+
+
+def _expected_frames(manifest: dict | None, shard: int) -> int | None:
+    if not manifest or "total_frames" not in manifest or "shard_size" not in manifest:
+        return None
+    total, size = int(manifest["total_frames"]), int(manifest["shard_size"])
+    return max(0, min(size, total - shard * size))
+
+
+def complete_shards(root: str | os.PathLike, val_fraction: float, verify: bool = True) -> int:
+    """How many shards, counting from 0, are complete (a collection resumes after them).
+
+    With verify, each shard is read whole and checked against the manifest's frame
+    count and frame shape (where there is a manifest); the first bad one counts as
+    missing, with a warning naming it and why, so that the collector rewrites it
+    (and, since shards are deterministic, the ones after it) rather than keeping a
+    shard that was overwritten or cut short.
+    """
+    manifest = read_manifest(root)
+    frame_shape = (manifest or {}).get("frame_shape")
     k = 0
-    while shard_path(root, k, val_fraction).is_file():
+    while (path := shard_path(root, k, val_fraction)).is_file():
+        expected = _expected_frames(manifest, k)
+        if expected == 0:
+            break  # past the collection's last shard
+        if verify:
+            try:
+                check_shard(path, expected, frame_shape)
+            except ShardError as err:
+                log.warning("%s; collecting it again from shard %d on", err, k)
+                return k
         k += 1
     return k
 
@@ -92,9 +176,9 @@ def list_shards(root: str | os.PathLike, split: str) -> list[Path]:
 def write_manifest(root: str | os.PathLike, settings: dict) -> None:
     """Record the collection's settings; a resume with other settings is an error."""
     root = Path(root)
-    path = root / "manifest.json"
-    if path.exists():
-        old = json.loads(path.read_text())
+    path = root / MANIFEST
+    old = read_manifest(root)
+    if old is not None:
         diff = {k: (old.get(k), v) for k, v in settings.items() if old.get(k) != v}
         if diff:
             raise ValueError(f"{root} holds a collection made with other settings {diff} "
