@@ -120,9 +120,9 @@ def load_latest(path: str | os.PathLike, map_location: str | torch.device = "cpu
     except CheckpointError as err:
         raise CheckpointError(f"no usable checkpoint: {latest_error}; and the previous one: "
                               f"{err}") from err
-    why = "does not exist" if not path.exists() else f"is unusable ({latest_error})"
-    log.warning("checkpoint %s %s: loading the previous one, %s, instead (the run repeats "
-                "the steps since)", path, why, previous)
+    # latest_error names `path` and says what is wrong with it.
+    log.warning("%s; loading the previous checkpoint, %s, instead (the run repeats the steps "
+                "since)", latest_error, previous)
     return state, previous
 
 
@@ -139,6 +139,7 @@ def _ignored(key: str, ignore: Sequence[str]) -> bool:
 
 
 _ABSENT = object()
+MISSING = "???"  # OmegaConf's mark for a value filled in at run time
 _short = reprlib.Repr()
 _short.maxstring, _short.maxother, _short.maxlist, _short.maxdict = 80, 80, 8, 6
 
@@ -151,8 +152,9 @@ def config_mismatch(saved: Mapping[str, Any], current: Mapping[str, Any],
     Compares the top-level sections `keys` (every section of either where None),
     flattened to dotted keys; lines read `algo._target_: 'a.TD3Agent' -> 'a.DDPGAgent'`
     (saved -> current; `(absent)` where one side lacks the key). Keys under `ignore`
-    (dotted prefixes, RESUMABLE_KEYS by default) may change on resume and are skipped.
-    Lists are compared whole. An empty list means the weights fit this run.
+    (dotted prefixes, RESUMABLE_KEYS by default) may change on resume and are skipped,
+    as are values still `???` on either side (compare after filling them). Lists are
+    compared whole. An empty list means the weights fit this run.
     """
     sections = sorted(set(saved) | set(current)) if keys is None else list(keys)
     flat_saved: dict[str, Any] = {}
@@ -167,6 +169,8 @@ def config_mismatch(saved: Mapping[str, Any], current: Mapping[str, Any],
         if _ignored(key, ignore):
             continue
         old, new = flat_saved.get(key, _ABSENT), flat_current.get(key, _ABSENT)
+        if MISSING in (old, new):
+            continue  # a `???` the workspace fills in at run time: nothing to compare yet
         if (old == new and type(old) is type(new)) or _numbers_equal(old, new):
             continue
         lines.append(f"{key}: {_show(old)} -> {_show(new)}")

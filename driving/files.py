@@ -104,10 +104,13 @@ def read_jsonl(path: str | os.PathLike) -> list[dict[str, Any]]:
         try:
             records.append(_parse_line(raw))
         except ValueError as err:  # JSONDecodeError and UnicodeDecodeError are ValueErrors
+            # JSONDecodeError's own text says "line 1", counting within this one line.
+            why = f"{err.msg}, column {err.colno}" if isinstance(err, json.JSONDecodeError) \
+                else str(err)
             if i < len(numbered) - 1:
-                raise JsonlError(f"{path}, line {n}: not a JSON record ({err}), and it is not "
+                raise JsonlError(f"{path}, line {n}: not a JSON record ({why}), and it is not "
                                  "the last line, so it is not a torn write: fix or remove "
                                  "the line by hand") from err
             log.warning("%s: line %d is torn (%s), likely a crash mid-write: left out",
-                        path, n, err)
+                        path, n, why)
     return records

@@ -305,3 +305,9 @@ def test_long_values_are_shortened_in_the_message():
     current = run_config(env__kwargs__map="x" * 500)
     [line] = config_mismatch(run_config(), current)
     assert len(line) < 200 and line.startswith("env.kwargs.map: 'loop' -> 'xxx")
+
+
+def test_values_the_run_has_not_filled_in_yet_are_not_compared():
+    saved = run_config(algo__obs_shape=[120, 160, 3])
+    current = run_config(algo__obs_shape="???")
+    assert config_mismatch(saved, current) == []
