@@ -1,8 +1,11 @@
 # python scripts/train.py algo=td3 obs=pixels reward=lane
-# Each run writes into its Hydra run folder (see driving/workspace.py).
+# Each run writes into its Hydra run folder (see driving/training/workspace.py).
+# Every field is typed and documented in driving/training/schema.py; this file
+# sets only what differs from the schema's defaults.
 # env comes after the groups an env config may override (Hydra reads a defaults
 # list from the end: an `override` in env/*.yaml reaches only groups listed before env).
 defaults:
+  - train_schema
   - algo: td3
   - obs: pixels
   - reward: lane
@@ -17,39 +20,7 @@ seed: 0
 # cpu or cuda[:N]; the agent's networks and updates run there.
 device: cpu
 
-train:
-  # Environment steps in all.
-  total_steps: 100000
-  # Uniform random actions (and no updates) for the first steps.
-  start_steps: 1000
-  # Gradient updates per environment step once training starts.
-  updates_per_step: 1
-  # torch.set_num_threads for this job; null: all cores.
-  num_threads: null
-  # Continue the run in this folder from checkpoints/latest.pt.
-  resume: false
-  # A tqdm bar with steps/s and the last evaluation return.
-  progress: true
-
-eval:
-  # Evaluate every this many environment steps (and at the end).
-  every: 5000
-  # Episodes per evaluation, without exploration noise (the paper uses 5).
-  episodes: 5
-  # An mp4 of the first episode of each evaluation, in videos/.
-  video: true
-  video_fps: 30
-  video_max_frames: 1000
-
-checkpoint:
-  # Write checkpoints/latest.pt every this many environment steps (and at the end).
-  every: 10000
-
 # replay.capacity comes with the algo (10,000 baseline, 100,000 modified).
-replay:
-  # Also write checkpoints/replay.pt (large: about 5.8 GB at 100,000 frames of 120 x 160).
-  save: false
-
 hydra:
   run:
     dir: outputs/train/${now:%Y-%m-%d}/${now:%H-%M-%S}

@@ -10,10 +10,12 @@ from rewards.epuck import epuck_reward, range_to_reading
 from rewards.goal import goal_reward
 from rewards.lane import lane_reward
 from rewards.progress import progress_reward
+from rewards.registry import REWARDS, make_reward
 from rewards.state import StepState
 from rewards.tile_penalty import TileVisits, tile_penalty_reward
 
 __all__ = [
+    "REWARDS",
     "Outcome",
     "Reward",
     "RewardTerm",
@@ -24,6 +26,7 @@ __all__ = [
     "epuck_reward",
     "goal_reward",
     "lane_reward",
+    "make_reward",
     "progress_reward",
     "range_to_reading",
     "tile_penalty_reward",

@@ -107,8 +107,11 @@ class Outcome:
             )
 
 
+TERMINAL_MODES = ("replace", "add")
+
+
 class TerminalOverride:
-    """A dense reward whose value is replaced on terminal steps.
+    """A dense reward whose value is replaced (or, with terminal="add", offset) on terminal steps.
 
     gym-duckietown returns -1000 instead of the shaped reward on the step the
     robot leaves the road; the TD3 navigation seed returns +100 / -100 instead of
@@ -116,14 +119,22 @@ class TerminalOverride:
     the first whose flag is set wins, so the values never stack. The dense terms
     are still computed on terminal steps (their state advances once per step) and
     are reported as 0.0 there, keeping `sum(terms) == total`.
+
+    terminal="add": the terminal value is a penalty added to the step's dense
+    reward, which is kept. A replacement of -1000 dwarfs any discounted return of
+    driving (1.2 / (1 - 0.99) = 120) and ranks standing still above a policy that
+    drives and then fails; an added, moderate penalty keeps the ranking.
     """
 
-    def __init__(self, dense: Reward, outcomes: Sequence[Outcome]) -> None:
+    def __init__(self, dense: Reward, outcomes: Sequence[Outcome], terminal: str = "replace") -> None:
         keys = [o.key for o in outcomes]
         if len(set(keys)) != len(keys):
             raise ValueError(f"outcome keys must be unique, got {keys}")
+        if terminal not in TERMINAL_MODES:
+            raise ValueError(f"reward.terminal: {terminal!r} is not one of {TERMINAL_MODES}")
         self.dense = dense
         self.outcomes = tuple(outcomes)
+        self.terminal = terminal
 
     def reset(self) -> None:
         self.dense.reset()
@@ -131,9 +142,11 @@ class TerminalOverride:
     def compute(self, state: StepState) -> tuple[float, dict[str, float]]:
         total, terms = self.dense.compute(state)
         fired = next((o for o in self.outcomes if getattr(state, o.flag)), None)
-        if fired is not None:
+        if fired is not None and self.terminal == "replace":
             terms = dict.fromkeys(terms, 0.0)
             total = fired.value
+        elif fired is not None:
+            total += fired.value
         for outcome in self.outcomes:
             terms[outcome.key] = outcome.value if outcome is fired else 0.0
         return total, terms

@@ -88,6 +88,7 @@ def lane_reward(
     gamma: float = 40.0,
     off_road_value: float = -1000.0,
     collision_value: float = -1000.0,
+    terminal: str = "replace",
 ) -> Reward:
     """Equation 1 with terminal values.
 
@@ -96,5 +97,6 @@ def lane_reward(
     """
     terms, weights = lane_terms(alpha, beta, gamma)
     return TerminalOverride(
-        WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value)
+        WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value),
+        terminal,
     )

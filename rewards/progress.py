@@ -28,21 +28,38 @@ class LaneProgress:
         return state.progress
 
 
+class YawRate:
+    """|omega| in rad/s (a cost: its weight is negative)."""
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, state: StepState) -> float:
+        return abs(state.omega)
+
+
 def progress_reward(
     alpha: float = 1.0,
     beta: float = 10.0,
     gamma: float = 40.0,
     progress_weight: float = 30.0,
+    omega_weight: float = 0.0,
     off_road_value: float = -1000.0,
     collision_value: float = -1000.0,
+    terminal: str = "replace",
 ) -> Reward:
     """The lane reward plus progress_weight * (metres along the lane this step).
 
-    Term keys: lane_speed, lane_dist, proximity, progress, collision, off_road.
+    omega_weight > 0 adds -omega_weight * |omega| (rad/s): nothing else
+    penalises a bang-bang zigzag, which drives as far as a smooth policy.
+    Term keys: lane_speed, lane_dist, proximity, progress, turn, collision, off_road.
     """
     terms, weights = lane_terms(alpha, beta, gamma)
     terms["progress"] = LaneProgress()
     weights["progress"] = progress_weight
+    terms["turn"] = YawRate()
+    weights["turn"] = -omega_weight
     return TerminalOverride(
-        WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value)
+        WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value),
+        terminal,
     )

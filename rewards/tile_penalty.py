@@ -107,6 +107,7 @@ def tile_penalty_reward(
     mode: str = "every_step",
     off_road_value: float = -1000.0,
     collision_value: float = -1000.0,
+    terminal: str = "replace",
 ) -> Reward:
     """Equation 6: the lane reward plus delta * T, with the lane reward's terminals.
 
@@ -116,5 +117,6 @@ def tile_penalty_reward(
     terms["tile"] = TileVisits(R=R, mode=mode)
     weights["tile"] = delta
     return TerminalOverride(
-        WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value)
+        WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value),
+        terminal,
     )

@@ -1,9 +1,10 @@
-"""Train an agent: python scripts/train.py algo=td3 obs=pixels reward=lane."""
+"""Train an agent on any env: python scripts/train.py algo=td3 obs=pixels reward=lane."""
 
 import hydra
 from omegaconf import DictConfig
 
-from driving.workspace import Workspace
+import driving.training.schema  # noqa: F401  (registers the typed config before composing)
+from driving.training.workspace import Workspace
 
 
 @hydra.main(config_path="../conf", config_name="train", version_base="1.3")

@@ -21,7 +21,7 @@ from driving.agents.networks import build_networks
 
 
 class Batch(Protocol):
-    """What `update` reads; `driving.replay.Batch` is one."""
+    """What `update` reads; `driving.training.replay.Batch` is one."""
 
     obs: np.ndarray
     action: np.ndarray
@@ -51,7 +51,8 @@ class DDPGAgent:
                  noise_clip: float = 0.5, policy_delay: int = 1, batch_size: int = 64,
                  shared_encoder: bool = False, dropout: float = 0.0,
                  modified_critic: bool = False, action_hidden: int = 64, bf16: bool = False,
-                 channels_last: bool = False, vector_hidden: list[int] | None = None):
+                 channels_last: bool = False, vector_hidden: list[int] | None = None,
+                 layer_norm: bool = False):
         self.device = torch.device(device)
         self.obs_shape = tuple(obs_shape)
         self.tau, self.discount = tau, discount
@@ -71,7 +72,7 @@ class DDPGAgent:
         encoder, actor, critic = build_networks(
             obs_kind, obs_shape, len(low), self.num_q, shared_encoder=shared_encoder,
             dropout=dropout, modified_critic=modified_critic, action_hidden=action_hidden,
-            channels_last=channels_last, vector_hidden=vector_hidden)
+            channels_last=channels_last, vector_hidden=vector_hidden, layer_norm=layer_norm)
         self.encoder, self.actor, self.critic = (m.to(self.device) for m in (encoder, actor, critic))
         self.encoder_target, self.actor_target, self.critic_target = (
             copy.deepcopy(m).eval().requires_grad_(False)

@@ -104,14 +104,21 @@ class PaperCNN(nn.Module):
 
 
 class FlatEncoder(nn.Module):
-    """The encoder of vector observations: a float cast, no parameters."""
+    """The encoder of vector observations: a float cast (and with layer_norm, LayerNorm + tanh).
 
-    def __init__(self, obs_shape: Sequence[int]):
+    layer_norm: DrQ-v2's trunk normalisation. The autoencoder's embeddings reach
+    the MLPs with per-dimension std from 0.013 to 1.9; LayerNorm puts them on one
+    scale and tanh bounds them.
+    """
+
+    def __init__(self, obs_shape: Sequence[int], layer_norm: bool = False):
         super().__init__()
         self.out_dim = int(np.prod(obs_shape))
+        self.norm = nn.Sequential(nn.LayerNorm(self.out_dim), nn.Tanh()) if layer_norm else None
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs.reshape(obs.shape[0], -1).float()
+        x = obs.reshape(obs.shape[0], -1).float()
+        return self.norm(x) if self.norm is not None else x
 
 
 class FeatureInput(nn.Module):
@@ -125,11 +132,12 @@ class FeatureInput(nn.Module):
         return features
 
 
-def make_encoder(kind: str, obs_shape: Sequence[int], channels_last: bool = False) -> nn.Module:
+def make_encoder(kind: str, obs_shape: Sequence[int], channels_last: bool = False,
+                 layer_norm: bool = False) -> nn.Module:
     if kind == "pixels":
         return PaperCNN(obs_shape, channels_last=channels_last)
     if kind == "vector":
-        return FlatEncoder(obs_shape)
+        return FlatEncoder(obs_shape, layer_norm)
     raise ValueError(f"unknown observation kind {kind!r} (pixels or vector)")
 
 
@@ -247,8 +255,8 @@ class Critic(nn.Module):
 def build_networks(obs_kind: str, obs_shape: Sequence[int], action_dim: int, num_q: int,
                    shared_encoder: bool = False, dropout: float = 0.0,
                    modified_critic: bool = False, action_hidden: int = 64,
-                   channels_last: bool = False,
-                   vector_hidden: Sequence[int] | None = None) -> tuple[nn.Module, Actor, Critic]:
+                   channels_last: bool = False, vector_hidden: Sequence[int] | None = None,
+                   layer_norm: bool = False) -> tuple[nn.Module, Actor, Critic]:
     """(encoder, actor, critic) for an observation kind.
 
     Separate encoders (the paper's networks): the returned encoder passes
@@ -271,19 +279,19 @@ def build_networks(obs_kind: str, obs_shape: Sequence[int], action_dim: int, num
         raise ValueError(f"unknown observation kind {obs_kind!r} (pixels or vector)")
     action_layers = (action_hidden,) if modified_critic else ()
 
-    shared = make_encoder(obs_kind, obs_shape, channels_last) if shared_encoder else None
+    shared = make_encoder(obs_kind, obs_shape, channels_last, layer_norm) if shared_encoder else None
 
     def head_encoder() -> nn.Module:
         if shared is not None:
             return FeatureInput(shared.out_dim)
-        return make_encoder(obs_kind, obs_shape, channels_last)
+        return make_encoder(obs_kind, obs_shape, channels_last, layer_norm)
 
     # Without a shared encoder, observations pass through to each network's own.
     encoder = shared if shared is not None else nn.Identity()
     actor = Actor(head_encoder(), action_dim, actor_hidden, dropout, activation)
     # Features that all Qs share (a shared CNN, or vectors, whose encoder has no
     # weights) need one encoder, not one per Q.
-    one_input = shared is not None or obs_kind == "vector"
+    one_input = shared is not None or (obs_kind == "vector" and not layer_norm)
     encoders = [head_encoder()] if one_input else [head_encoder() for _ in range(num_q)]
     critic = Critic(encoders, num_q, action_dim, state_hidden, joint_hidden, action_layers,
                     dropout, activation)

@@ -59,6 +59,7 @@ from driving.sim.robot import (
 )
 from driving.sim.sensors import RangeSensor, RayWorld, Solid, make_sensor_spec
 from driving.world.map import Map, load_map, parse_map
+from rewards.registry import make_reward
 from rewards.state import StepState
 
 ACTION_MODES = ("velocity", "gas_turning")
@@ -158,6 +159,7 @@ class GoalNavigationEnv(gym.Env):
         camera_params: Mapping | None = None,
         robot: Mapping | None = None,
         reward: Any = None,
+        reward_kwargs: dict | None = None,
         max_steps: int = 500,
         render_mode: str | None = None,
     ):
@@ -189,15 +191,7 @@ class GoalNavigationEnv(gym.Env):
         self.render_mode = render_mode
         # What StepState reports; the TimeLimit wrapper (max_episode_steps) does the truncating.
         self.max_steps = int(max_steps)
-        if reward is None:
-            from rewards.goal import goal_reward
-
-            reward = goal_reward()
-        elif isinstance(reward, Mapping):  # a config node: vector-env workers build their own
-            from driving.envs.factory import build_reward
-
-            reward = build_reward(reward)
-        self.reward = reward
+        self.reward = make_reward(reward, reward_kwargs, default="goal")
 
         w, h = self.extent
         t, wh = float(wall_thickness), float(wall_height)

@@ -30,9 +30,16 @@ from driving.sim.robot import (
 from driving.sim.scene import RenderParams, Scene
 from driving.world.lanes import LanePose, geometry
 from driving.world.map import Map, load_map
+from rewards.registry import make_reward
 from rewards.state import StepState
 
 ACTION_MODES = ("wheels", "velocity_steering")
+OBSERVATIONS = ("pixels", "state")
+LOOKAHEAD_M = (0.1, 0.25, 0.5)
+"""Distances ahead along the lane at which the state observation reads the curvature."""
+STATE_FIELDS = ("lane_dist", "lane_angle", "on_lane", *(f"curvature_{d:g}m" for d in LOOKAHEAD_M),
+                "v", "omega", "prev_action_0", "prev_action_1")
+"""The privileged state observation (observation="state"), in this order."""
 SAFETY_RAD_MULT = 1.8  # gym-duckietown's safety-circle multiplier
 
 
@@ -45,6 +52,8 @@ class LaneFollowingEnv(gym.Env):
         self,
         map: str | Map = "loop",  # noqa: A002 - the field's name in configs
         reward: Any = None,
+        reward_kwargs: dict | None = None,
+        observation: str = "pixels",
         obs_height: int = 120,
         obs_width: int = 160,
         action_mode: str = "wheels",
@@ -69,15 +78,14 @@ class LaneFollowingEnv(gym.Env):
             raise ValueError(f"env.wheel_low/wheel_high: need -1 <= low < high <= 1, got {wheel_low}, {wheel_high}")
         if frame_skip < 1:
             raise ValueError(f"env.frame_skip: must be >= 1, got {frame_skip}")
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"env.observation: {observation!r} is not one of {OBSERVATIONS}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
         self.map = map if isinstance(map, Map) else load_map(map)
         self.geometry = geometry(self.map)
-        if reward is None:
-            from rewards.lane import lane_reward
-
-            reward = lane_reward()
-        self.reward = reward
+        self.reward = make_reward(reward, reward_kwargs, default="lane")
+        self.observation = observation
         self.render_mode = render_mode
         self.action_mode = action_mode
         self.max_omega = float(max_omega)
@@ -89,7 +97,11 @@ class LaneFollowingEnv(gym.Env):
         self.render_params = params_from(RenderParams, render, "env.render")
         self.camera = params_from(CameraParams, camera, "env.camera")
         self.robot = params_from(RobotParams, robot, "env.robot")
-        self.observation_space = spaces.Box(0, 255, (obs_height, obs_width, 3), np.uint8)
+        if observation == "state":
+            # The control that separates RL from perception: what the PD expert reads.
+            self.observation_space = spaces.Box(-np.inf, np.inf, (len(STATE_FIELDS),), np.float32)
+        else:
+            self.observation_space = spaces.Box(0, 255, (obs_height, obs_width, 3), np.uint8)
         if action_mode == "wheels":
             self.action_space = spaces.Box(np.float32(wheel_low), np.float32(wheel_high), (2,), np.float32)
         else:
@@ -240,7 +252,28 @@ class LaneFollowingEnv(gym.Env):
         return info
 
     def _observe(self) -> np.ndarray:
+        if self.observation == "state":
+            return self._state_observation()
+        return self._camera()
+
+    def _camera(self) -> np.ndarray:
         return self.scene.render_camera(self.state.x, self.state.y, self.state.heading)
+
+    def _state_observation(self) -> np.ndarray:
+        """STATE_FIELDS, scaled to about [-1, 1]: lateral error in 10 cm, curvature in 1/(5 m)."""
+        s = self.state
+        lp = self.geometry.lane_pose((s.x, s.y), s.heading)
+        out = np.zeros(len(STATE_FIELDS), np.float32)
+        if lp is not None:
+            out[:3] = (lp.dist / 0.1, lp.angle, 1.0)
+            for k, d in enumerate(LOOKAHEAD_M):
+                ahead = self.geometry.lane_pose(
+                    (lp.point[0] + d * lp.tangent[0], lp.point[1] + d * lp.tangent[1]),
+                    math.atan2(lp.tangent[1], lp.tangent[0]))
+                out[3 + k] = (ahead.curvature if ahead is not None else lp.curvature) / 5.0
+        prev = self._last.action if self._last is not None and self._last.action else (0.0, 0.0)
+        out[6:] = (s.v / self.robot.max_wheel_speed, s.omega / 10.0, *prev[:2])
+        return out
 
     @property
     def last_state(self) -> StepState | None:
@@ -286,7 +319,7 @@ class LaneFollowingEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        cam = self._observe()
+        cam = self._camera()
         h = 240
         cam = cv2.resize(cam, (int(round(cam.shape[1] * h / cam.shape[0])), h), interpolation=cv2.INTER_NEAREST)
         return np.ascontiguousarray(np.concatenate([cam, self.topdown(h)], axis=1))

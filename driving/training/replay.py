@@ -169,3 +169,58 @@ class ReplayBuffer:
 
     def set_rng_state(self, state: dict[str, Any]) -> None:
         self.rng.bit_generator.state = state
+
+
+class VectorReplay:
+    """One ReplayBuffer ring per env of a vector env, sampled as one buffer.
+
+    Each ring keeps its env's episodes contiguous (one slot per frame, the truth
+    about episode ends); a batch draws from the rings in proportion to their
+    sizes. With one env it is that env's ring, sampled exactly as a ReplayBuffer.
+    """
+
+    def __init__(self, num_envs: int, obs_shape: tuple[int, ...], obs_dtype: Any, action_dim: int,
+                 capacity: int, seed: int = 0):
+        if num_envs < 1:
+            raise ValueError(f"replay: num_envs must be >= 1, got {num_envs}")
+        per = max(2, int(capacity) // num_envs)
+        seeds = [seed] if num_envs == 1 else [seed + k for k in range(num_envs)]
+        self.buffers = [ReplayBuffer(obs_shape, obs_dtype, action_dim, per, seed=s) for s in seeds]
+        self.rng = np.random.default_rng([seed, num_envs])
+
+    def __len__(self) -> int:
+        return sum(len(b) for b in self.buffers)
+
+    def start_episode(self, env: int, obs: np.ndarray) -> None:
+        self.buffers[env].start_episode(obs)
+
+    def add(self, env: int, action: np.ndarray, reward: float, next_obs: np.ndarray,
+            terminated: bool, truncated: bool) -> None:
+        self.buffers[env].add(action, reward, next_obs, terminated, truncated)
+
+    def sample(self, batch_size: int) -> Batch:
+        if len(self.buffers) == 1:
+            return self.buffers[0].sample(batch_size)
+        sizes = np.array([len(b) for b in self.buffers], dtype=np.float64)
+        counts = self.rng.multinomial(batch_size, sizes / sizes.sum())
+        parts = [b.sample(int(c)) for b, c in zip(self.buffers, counts, strict=True) if c > 0]
+        return Batch(*(np.concatenate(field) for field in zip(*parts, strict=True)))
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"buffers": [b.state_dict() for b in self.buffers], "rng": self.rng.bit_generator.state}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if len(state["buffers"]) != len(self.buffers):
+            raise ValueError(f"replay: the saved replay has {len(state['buffers'])} rings, this run "
+                             f"{len(self.buffers)}: resume with the same train.num_envs")
+        for buffer, saved in zip(self.buffers, state["buffers"], strict=True):
+            buffer.load_state_dict(saved)
+        self.rng.bit_generator.state = state["rng"]
+
+    def rng_state(self) -> dict[str, Any]:
+        return {"buffers": [b.rng_state() for b in self.buffers], "rng": self.rng.bit_generator.state}
+
+    def set_rng_state(self, state: dict[str, Any]) -> None:
+        for buffer, saved in zip(self.buffers, state["buffers"], strict=True):
+            buffer.set_rng_state(saved)
+        self.rng.bit_generator.state = state["rng"]

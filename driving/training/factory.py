@@ -1,0 +1,165 @@
+"""Envs, vector envs, agents and policies from the Hydra `env`, `reward`, `obs`, `algo` nodes.
+
+The workspace, the evaluator, the frame collector and render_video all build
+here, so a run trains and evaluates on exactly the same env (same renderer,
+size, reward and encoder), and `load_policy` rebuilds a run's agent from its
+checkpoint alone.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from omegaconf import OmegaConf
+
+from driving.agents.networks import obs_kind
+
+log = logging.getLogger(__name__)
+OBS_KINDS = ("pixels", "encoded", "vector", "state")
+
+
+def plain(node: Any) -> dict:
+    """A config node (or None, or a mapping) as a plain dict."""
+    if node is None:
+        return {}
+    if OmegaConf.is_config(node):
+        return OmegaConf.to_container(node, resolve=True)  # type: ignore[return-value]
+    return dict(node)
+
+
+def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
+             render_mode: str | None = None) -> gym.Env:
+    """A ready env.
+
+    env_cfg: {id: gymnasium id, kwargs: {...}, max_episode_steps: optional}.
+    reward_cfg: a `_target_` node or a reward name (envs that take one), or None.
+    obs_cfg: {kind: pixels|encoded|vector|state, height, width, checkpoint}.
+    """
+    env_cfg, obs = plain(env_cfg), plain(obs_cfg)
+    env_id = env_cfg.get("id")
+    if not env_id:
+        raise ValueError("env config: field 'id' is missing (e.g. duckdrive/LaneFollowing-v0)")
+    kind = obs.get("kind", "pixels")
+    if kind not in OBS_KINDS:
+        raise ValueError(f"obs.kind: {kind!r} is not one of {OBS_KINDS}")
+    kwargs = dict(env_cfg.get("kwargs") or {})
+    if env_id.startswith("duckdrive/"):
+        import driving.envs  # noqa: F401  (registers the duckdrive ids)
+
+        if reward_cfg is not None:
+            kwargs["reward"] = plain(reward_cfg) if not isinstance(reward_cfg, str) else reward_cfg
+        if kind in ("pixels", "encoded"):
+            kwargs.setdefault("obs_height", int(obs.get("height", 120)))
+            kwargs.setdefault("obs_width", int(obs.get("width", 160)))
+        if kind == "state":
+            if env_id != "duckdrive/LaneFollowing-v0":
+                raise ValueError(f"obs=state: only duckdrive/LaneFollowing-v0 has a privileged state "
+                                 f"observation, not {env_id}")
+            kwargs["observation"] = "state"
+    make_kwargs = {}
+    if env_cfg.get("max_episode_steps"):
+        make_kwargs["max_episode_steps"] = int(env_cfg["max_episode_steps"])
+    env = gym.make(env_id, render_mode=render_mode, **make_kwargs, **kwargs)
+    space = env.observation_space
+    if kind == "vector" and not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
+        raise ValueError(f"obs=vector: {env_id} has no vector observation (its observation space is "
+                         f"{space}); use obs=pixels, obs=encoded or, on the lane world, obs=state")
+    if kind == "encoded":
+        from driving.envs.wrappers import EncodeObservation
+
+        env = EncodeObservation(env, checkpoint=obs["checkpoint"], device=obs.get("device", "cpu"))
+    return env
+
+
+def make_vector_env(env_cfg: Any, reward_cfg: Any, obs_cfg: Any, num_envs: int,
+                    asynchronous: bool = True) -> gym.vector.VectorEnv:
+    """num_envs copies of make_env's env; each worker builds its own from plain config.
+
+    Workers are spawned, not forked (a fork of a process holding an EGL context
+    can hang); make_env is importable, so a spawned worker can rebuild it.
+    Autoreset is SAME_STEP: a finished episode's true final observation comes in
+    info["final_obs"] and its last info in info["final_info"].
+    """
+    make = functools.partial(make_env, plain(env_cfg),
+                             reward_cfg if isinstance(reward_cfg, str) else plain(reward_cfg) or None,
+                             plain(obs_cfg))
+    mode = gym.vector.AutoresetMode.SAME_STEP
+    if asynchronous:
+        return gym.vector.AsyncVectorEnv([make] * num_envs, context="spawn", autoreset_mode=mode)
+    return gym.vector.SyncVectorEnv([make] * num_envs, autoreset_mode=mode)
+
+
+def make_agent(algo_cfg: Any, obs_space: gym.spaces.Box, action_space: gym.spaces.Box):
+    """The agent of an `algo` node, with the `???` fields filled from the env's spaces."""
+    from hydra.utils import instantiate
+
+    algo = plain(algo_cfg)
+    algo.update(obs_shape=list(obs_space.shape), obs_kind=obs_kind(obs_space.shape, obs_space.dtype),
+                action_low=np.asarray(action_space.low, float).tolist(),
+                action_high=np.asarray(action_space.high, float).tolist())
+    return instantiate(algo, _convert_="all")
+
+
+@dataclass
+class LoadedPolicy:
+    """A trained agent as a policy: `act(obs)` without exploration noise, plus what it expects."""
+
+    agent: Any
+    config: dict
+    """The run's resolved config (env, obs, reward, algo)."""
+    checkpoint: Path
+    step: int
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.agent.act(obs, explore=False)
+
+    __call__ = act
+
+    def make_env(self, render_mode: str | None = None, **env_kwargs: Any) -> gym.Env:
+        """The env this policy was trained on (env_kwargs override its kwargs, e.g. map)."""
+        env_cfg = dict(self.config["env"])
+        env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
+        return make_env(env_cfg, self.config.get("reward"), self.config.get("obs"), render_mode)
+
+
+def resolve_checkpoint(path: str | Path, name: str = "best.pt") -> Path:
+    """A checkpoint file, or a run folder's checkpoints/<name> (latest.pt if it has no best.pt)."""
+    path = Path(path)
+    if path.is_dir():
+        for candidate in (path / "checkpoints" / name, path / "checkpoints" / "latest.pt"):
+            if candidate.is_file():
+                return candidate
+        raise FileNotFoundError(f"run folder {path} holds no checkpoints/{name} or latest.pt")
+    return path
+
+
+def load_policy(checkpoint_or_run_dir: str | Path, device: str = "cpu") -> LoadedPolicy:
+    """A run's agent from its checkpoint (or run folder), ready to act."""
+    from driving import checkpoint
+
+    path = resolve_checkpoint(checkpoint_or_run_dir)
+    state = checkpoint.load(path)
+    config = state["config"]
+    from hydra.utils import instantiate
+
+    # The workspace saved the algo node with its spaces filled in: no env is needed.
+    agent = instantiate({**config["algo"], "device": device}, _convert_="all")
+    agent.load_state_dict(state["agent"])
+    return LoadedPolicy(agent, config, path, int(state.get("step", 0)))
+
+
+def make_env_from_run(run_dir: str | Path, render_mode: str | None = None, **env_kwargs: Any) -> gym.Env:
+    """Exactly the env a run trained on (map, reward, observation, encoder), from its checkpoint."""
+    from driving import checkpoint
+
+    state = checkpoint.load(resolve_checkpoint(run_dir))
+    config = state["config"]
+    env_cfg = dict(config["env"])
+    env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
+    return make_env(env_cfg, config.get("reward"), config.get("obs"), render_mode)

@@ -1,0 +1,191 @@
+"""Typed config for training runs: Hydra structured configs, a docstring per field.
+
+`conf/train.yaml` starts its defaults list with `train_schema`, so a value of the
+wrong type (`train.total_steps=abc`) fails at composition naming the key, and
+`validate` rejects impossible values (negative steps, batch 0, every=0) before
+any env is built. Importing this module registers the schema in Hydra's
+ConfigStore; the entry points and tests import it before composing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, DictConfig
+
+
+@dataclass
+class ExplorationConfig:
+    final: float | None = None
+    """Exploration noise reached after decay_steps (linear from algo.exploration_noise); null: constant."""
+    decay_steps: int = 0
+    """Environment steps over which the noise decays."""
+
+
+@dataclass
+class CurriculumConfig:
+    method: str | None = None
+    """A method of the env called with the run's progress in [0, 1] (e.g. set_curriculum_progress); null: none."""
+    steps: int = 1
+    """Environment steps after which the progress is 1."""
+    every: int = 500
+    """Call the method every this many environment steps."""
+
+
+@dataclass
+class TrainConfig:
+    total_steps: int = 100_000
+    """Environment steps in all (all envs together)."""
+    start_steps: int = 1000
+    """Uniform random actions (and no updates) for the first steps."""
+    updates_per_step: float = 1.0
+    """Gradient updates per environment step once training starts."""
+    num_envs: int = 1
+    """Envs feeding the one replay (1: in the learner's process; more: spawned workers)."""
+    overlap: bool = False
+    """Step the envs in spawned workers while the learner updates (both cores at work)."""
+    num_threads: int = 1
+    """torch threads of the learner. One by default: on this 2-core machine the renderer wants a core,
+    and two threads measured 3-7x slower than one under a busy neighbour."""
+    resume: bool = False
+    """Continue the run in this folder from checkpoints/latest.pt."""
+    progress: bool = True
+    """A tqdm bar with steps/s and the last evaluation."""
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+    """The exploration-noise schedule."""
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+    """A curriculum hook driven by the run's step count."""
+
+
+@dataclass
+class EvalConfig:
+    every: int = 5000
+    """Evaluate every this many environment steps (and at the end)."""
+    episodes: int = 5
+    """Episodes per evaluation, without exploration noise."""
+    final_episodes: int = 0
+    """Episodes of a final evaluation after training, into results.json (0: none)."""
+    seed: int | None = None
+    """Seed of the evaluation starts (lane poses, navigation scenarios); null: the run's seed + 10,000."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Env kwargs the evaluation env overrides (e.g. no curriculum)."""
+    video: bool = True
+    """An mp4 of the first episode of each evaluation, in videos/."""
+    video_fps: int = 30
+    """Frames per second of the videos."""
+    video_max_frames: int = 1000
+    """Longest video, in frames."""
+
+
+@dataclass
+class CheckpointConfig:
+    every: int = 10_000
+    """Write checkpoints/latest.pt every this many environment steps (and at the end)."""
+
+
+@dataclass
+class ReplayConfig:
+    capacity: int = 100_000
+    """Slots (frames) of the replay, shared out among the envs."""
+    save: bool = False
+    """Also write checkpoints/replay.pt (large for pixels: about 5.8 GB at 100,000 frames of 120 x 160)."""
+
+
+@dataclass
+class AlgoConfig:
+    _target_: str = "driving.agents.td3.TD3Agent"
+    """The agent class."""
+    obs_shape: Any = MISSING
+    """Filled in by the workspace from the env."""
+    obs_kind: Any = MISSING
+    """Filled in by the workspace from the env."""
+    action_low: Any = MISSING
+    """Filled in by the workspace from the env."""
+    action_high: Any = MISSING
+    """Filled in by the workspace from the env."""
+    device: str = "cpu"
+    """Where the networks live and update."""
+    actor_lr: float = 1e-4
+    """Adam learning rate of the actor."""
+    critic_lr: float = 1e-3
+    """Adam learning rate of the critic (and a shared encoder)."""
+    tau: float = 0.005
+    """Polyak rate of the target networks."""
+    discount: float = 0.99
+    """The TD discount."""
+    exploration_noise: float = 0.1
+    """Std of the Gaussian exploration noise, in normalised action units (the schedule's start)."""
+    batch_size: int = 64
+    """Transitions per update."""
+    shared_encoder: bool = False
+    """One CNN for actor and critic (the critic trains it); false: the paper's separate CNNs."""
+    dropout: float = 0.5
+    """Dropout between the CNN and the heads (pixels only)."""
+    modified_critic: bool = False
+    """The paper's modified critic: a fully connected layer on the action."""
+    action_hidden: int = 64
+    """Width of that action layer."""
+    vector_hidden: list[int] | None = None
+    """MLP widths for vector observations (null: the paper's 400-300)."""
+    layer_norm: bool = False
+    """LayerNorm + tanh on vector observations before the MLPs (DrQ-v2's trunk)."""
+    bf16: bool = False
+    """bf16 autocast (CPU with AMX, or GPU)."""
+    channels_last: bool = False
+    """channels_last convolutions."""
+    policy_noise: float = 0.2
+    """TD3: std of the target policy smoothing noise."""
+    noise_clip: float = 0.5
+    """TD3: clip of that noise."""
+    policy_delay: int = 2
+    """TD3: critic updates per actor and target update."""
+
+
+@dataclass
+class RunSchema:
+    seed: int = 0
+    """Seeds torch, numpy, python, the envs' resets and the replay."""
+    device: str = "cpu"
+    """cpu or cuda[:N]."""
+    train: TrainConfig = field(default_factory=TrainConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    checkpoint: CheckpointConfig = field(default_factory=CheckpointConfig)
+    replay: ReplayConfig = field(default_factory=ReplayConfig)
+    algo: AlgoConfig = field(default_factory=AlgoConfig)
+    env: Any = MISSING
+    obs: Any = MISSING
+    reward: Any = None
+    logger: Any = None
+
+
+ConfigStore.instance().store(name="train_schema", node=RunSchema)
+
+_POSITIVE = ("train.total_steps", "eval.every", "eval.episodes", "checkpoint.every",
+             "replay.capacity", "algo.batch_size", "train.num_envs", "train.num_threads",
+             "algo.policy_delay", "eval.video_fps")
+_NON_NEGATIVE = ("train.start_steps", "train.updates_per_step", "eval.final_episodes",
+                 "train.exploration.decay_steps", "algo.exploration_noise", "algo.actor_lr",
+                 "algo.critic_lr", "algo.tau", "algo.dropout")
+
+
+def validate(cfg: DictConfig) -> None:
+    """Impossible values fail here, naming the key, before anything is built."""
+    from omegaconf import OmegaConf
+
+    def get(key: str) -> Any:
+        return OmegaConf.select(cfg, key)
+
+    for key in _POSITIVE:
+        if get(key) is not None and not get(key) > 0:
+            raise ValueError(f"config: {key} must be > 0, got {get(key)}")
+    for key in _NON_NEGATIVE:
+        if get(key) is not None and get(key) < 0:
+            raise ValueError(f"config: {key} must be >= 0, got {get(key)}")
+    if not 0 < get("algo.discount") <= 1:
+        raise ValueError(f"config: algo.discount must be in (0, 1], got {get('algo.discount')}")
+    if not 0 < get("algo.tau") <= 1:
+        raise ValueError(f"config: algo.tau must be in (0, 1], got {get('algo.tau')}")
+    if get("replay.capacity") < 2 * get("train.num_envs"):
+        raise ValueError("config: replay.capacity must hold at least 2 frames per env")

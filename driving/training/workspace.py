@@ -1,0 +1,370 @@
+"""THE training loop, for every env: lane following, goal navigation, Pendulum.
+
+Built from the composed Hydra config (`conf/train.yaml`, typed by schema.py);
+everything a run writes goes into its run folder:
+
+    train.jsonl eval.jsonl    one record per training episode / per evaluation (schema: metrics.py)
+    results.json              the final evaluation: summary and every episode's record
+    checkpoints/latest.pt     agent, optimisers, counters, RNG states, resolved config
+    checkpoints/best.pt       the agent at its best evaluation by the env's driving criterion
+                              (lane: clean lane metres; navigation: goal rate; others: return)
+    checkpoints/replay.pt     the replay buffer, only with replay.save=true
+    videos/step_00005000.mp4  the first episode of each evaluation (eval.video=true)
+
+`train.num_envs` envs feed one replay (one ring per env). `train.overlap=true`
+steps them in spawned workers while the learner updates (collector.py). The
+exploration noise follows `train.exploration` (constant at algo.exploration_noise
+unless a final value is set) and `train.curriculum` calls a method of every env
+with the run's progress. `train.resume=true` continues from checkpoints/latest.pt;
+the episodes in flight at the checkpoint are lost (training goes on with new ones).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import random
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+from tqdm.contrib.logging import logging_redirect_tqdm
+
+from driving import checkpoint
+from driving.agents.networks import obs_kind
+from driving.logger import Logger
+from driving.training import schema
+from driving.training.collector import Collector
+from driving.training.factory import make_agent, make_env
+from driving.training.metrics import EVAL_SEED_OFFSET, metrics_for
+from driving.training.replay import VectorReplay
+from driving.training.rollout import evaluate
+from driving.video import VideoRecorder
+
+log = logging.getLogger(__name__)
+
+
+def _hydra_run_dir() -> Path:
+    from hydra.core.hydra_config import HydraConfig
+
+    return Path(HydraConfig.get().runtime.output_dir)
+
+
+def set_global_state(seed: int, num_threads: int) -> None:
+    """Per job: multirun jobs may share one process, so nothing may leak between them."""
+    torch.set_num_threads(int(num_threads) if num_threads else os.cpu_count() or 1)
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def exploration_at(step: int, start: float, final: float | None, decay_steps: int) -> float:
+    """Linear decay from start to final over decay_steps (constant when final is None)."""
+    if final is None or decay_steps <= 0:
+        return start if final is None else final
+    return start + (final - start) * min(1.0, step / decay_steps)
+
+
+class Workspace:
+    def __init__(self, cfg: DictConfig, run_dir: str | os.PathLike | None = None):
+        schema.validate(cfg)
+        self.cfg = cfg
+        self.run_dir = Path(run_dir) if run_dir is not None else _hydra_run_dir()
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self.checkpoint_path = self.run_dir / "checkpoints" / "latest.pt"
+        self.best_path = self.run_dir / "checkpoints" / "best.pt"
+        self.replay_path = self.run_dir / "checkpoints" / "replay.pt"
+        if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
+            raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
+        set_global_state(cfg.seed, cfg.train.num_threads)
+
+        t = cfg.train
+        self.envs = Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed, t.overlap)
+        eval_env_cfg = OmegaConf.merge(cfg.env, {"kwargs": cfg.eval.env_kwargs or {}})
+        self.eval_env = make_env(eval_env_cfg, cfg.get("reward"), cfg.obs,
+                                 render_mode="rgb_array" if cfg.eval.video else None)
+        obs_space, action_space = self.envs.observation_space, self.envs.action_space
+        action_space.seed(cfg.seed)
+        self.agent = make_agent(cfg.algo, obs_space, action_space)
+        # The spaces go into the saved config: load_policy rebuilds the agent from it alone.
+        self.config = OmegaConf.to_container(cfg, resolve=True)
+        self.config["algo"].update(
+            obs_shape=list(obs_space.shape), obs_kind=obs_kind(obs_space.shape, obs_space.dtype),
+            action_low=self.agent.action_low.tolist(), action_high=self.agent.action_high.tolist())
+        self.replay = VectorReplay(t.num_envs, obs_space.shape, obs_space.dtype, action_space.shape[0],
+                                   cfg.replay.capacity, seed=cfg.seed)
+        self.eval_metrics = metrics_for(self.eval_env)
+        self.eval_seed = int(cfg.eval.seed if cfg.eval.seed is not None else cfg.seed + EVAL_SEED_OFFSET)
+        self._eval_starts = None  # drawn once: every evaluation meets the same starts
+
+        self.step = self.episode = 0
+        self.last_eval, self.best_score = math.nan, -math.inf
+        self.last_eval_step = self.last_save_step = -1
+        resume_step = None
+        if t.resume:
+            if checkpoint.has_checkpoint(self.checkpoint_path):
+                self.load()
+                resume_step = self.step
+            else:
+                log.warning("train.resume=true but %s does not exist: starting afresh",
+                            self.checkpoint_path)
+        self.logger = Logger(self.run_dir, cfg.logger, self.config, resume_step=resume_step)
+        self.video = VideoRecorder(self.run_dir / "videos" if cfg.eval.video else None,
+                                   fps=cfg.eval.video_fps, max_frames=cfg.eval.video_max_frames)
+
+    # -- the loop -------------------------------------------------------------------------
+    def train(self) -> float:
+        """Train to train.total_steps (all envs' steps); return the last evaluation's criterion."""
+        cfg, t = self.cfg, self.cfg.train
+        n, total = int(t.num_envs), int(t.total_steps)
+        obs = self.envs.reset(self.episode)
+        for k in range(n):
+            self.replay.start_episode(k, obs[k])
+        episodes = [_EpisodeStats() for _ in range(n)]
+        self.update_stats = _Averages()
+        owed = 0.0
+        with logging_redirect_tqdm(), tqdm(total=total, initial=self.step, unit="step",
+                                           disable=not t.progress, mininterval=1.0,
+                                           dynamic_ncols=True) as bar:
+            while self.step < total:
+                self._schedules()
+                actions = self._act(obs)
+                t0 = time.perf_counter()
+                self.envs.step_async(actions)
+                if t.overlap:  # the workers step while the learner updates
+                    owed = self._updates(owed, n)
+                steps = self.envs.step_wait()
+                env_time = time.perf_counter() - t0
+                self.step += n
+                for k in range(n):
+                    done = bool(steps.terminated[k] or steps.truncated[k])
+                    last = steps.final_obs[k] if done else steps.next_obs[k]
+                    self.replay.add(k, actions[k], float(steps.reward[k]), last,
+                                    bool(steps.terminated[k]), bool(steps.truncated[k]))
+                    episodes[k].add(float(steps.reward[k]), steps.infos[k], env_time / n)
+                if not t.overlap:
+                    owed = self._updates(owed, n)
+                for k in range(n):
+                    if steps.terminated[k] or steps.truncated[k]:
+                        self.episode += 1
+                        self._log_episode(episodes[k], bool(steps.terminated[k]))
+                        episodes[k] = _EpisodeStats()
+                        self.replay.start_episode(k, steps.next_obs[k])
+                obs = steps.next_obs
+                if self._crossed(cfg.eval.every):
+                    self.evaluate()
+                    bar.set_postfix(eval=f"{self.last_eval:.2f}", refresh=False)
+                if self._crossed(cfg.checkpoint.every):
+                    self.save()
+                bar.update(n)
+        self.envs.close()
+        return self.finish()
+
+    def _crossed(self, every: int) -> bool:
+        """True on the step that reaches a multiple of `every` (num_envs steps at a time)."""
+        return self.step // every > (self.step - int(self.cfg.train.num_envs)) // every
+
+    def _schedules(self) -> None:
+        t = self.cfg.train
+        e = t.exploration
+        self.agent.exploration_noise = exploration_at(
+            self.step, float(self.cfg.algo.exploration_noise), e.final, int(e.decay_steps))
+        c = t.curriculum
+        if c.method and self.step % max(int(c.every), 1) < int(t.num_envs):
+            self.envs.call(c.method, min(1.0, self.step / max(int(c.steps), 1)))
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        if self.step < int(self.cfg.train.start_steps):
+            if self.envs.env is not None:  # one env: the action space's own stream, as before
+                return self.envs.action_space.sample()[None]
+            return self.envs.random_actions()
+        return np.asarray(self.agent.act(obs, explore=True), dtype=np.float32).reshape(
+            len(obs), -1)
+
+    def _updates(self, owed: float, n: int) -> float:
+        """Pay the updates owed for n env steps (updates_per_step each), once training starts."""
+        t = self.cfg.train
+        if self.step < int(t.start_steps) or len(self.replay) < self.agent.batch_size:
+            return owed
+        owed += float(t.updates_per_step) * n
+        t0 = time.perf_counter()
+        while owed >= 1:
+            self.update_stats.add(self.agent.update(self.replay.sample(self.agent.batch_size)))
+            owed -= 1
+        self.update_stats.time += time.perf_counter() - t0
+        return owed
+
+    def _log_episode(self, episode: _EpisodeStats, terminated: bool) -> None:
+        metrics = {
+            "episode": self.episode,
+            "episode_return": episode.ret,
+            "episode_length": episode.length,
+            "terminated": float(terminated),
+            **{f"reward_terms/{k}": v for k, v in episode.terms.items()},
+            **self.update_stats.means(),
+            "exploration_noise": float(self.agent.exploration_noise),
+            "env_steps_per_s": episode.length / episode.env_time if episode.env_time else math.nan,
+            "updates": self.agent.num_updates,
+        }
+        self.logger.log("train", metrics, self.step)
+        self.update_stats = _Averages()
+
+    # -- evaluation -----------------------------------------------------------------------
+    def evaluate(self, episodes: int | None = None, final: bool = False) -> dict[str, float]:
+        """Episodes without exploration noise from fixed seeded starts (the same each time)."""
+        n = int(episodes or self.cfg.eval.episodes)
+        starts = self.eval_metrics.starts(self.eval_env, n, self.eval_seed)
+        if not final:
+            self._eval_starts = self._eval_starts or starts
+            starts = self._eval_starts
+        name = f"{'final' if final else 'step'}_{self.step:08d}"
+
+        def on_episode(k: int):
+            if k != 0:
+                return None, None
+            return (lambda env, info, r, ret: self.video.record(env),
+                    lambda env: self.video.init(env, name))
+
+        t0 = time.perf_counter()
+        summary, records = evaluate(self.eval_env, lambda obs: self.agent.act(obs, explore=False),
+                                    n, self.eval_seed, on_episode, starts)
+        video_path = self.video.save()
+        score = float(summary.get(self.eval_metrics.criterion, math.nan))
+        self.last_eval, self.last_eval_step = score, self.step
+        if not final and score > self.best_score:
+            self.best_score = score
+            self.save(self.best_path, quiet=True)
+        summary = {**summary, "criterion": self.eval_metrics.criterion, "score": score,
+                   "best_score": self.best_score, "eval_wall_s": time.perf_counter() - t0}
+        if video_path is not None:
+            summary["video"] = str(video_path.relative_to(self.run_dir))
+        if not final:  # the final evaluation's record is results.json
+            self.logger.log("eval", summary, self.step)
+        log.info("eval at step %d: %s %.3f (best %.3f), return %.2f over %d episodes", self.step,
+                 self.eval_metrics.criterion, score, self.best_score, summary["episode_return"], n)
+        if final:
+            checkpoint.write_text(self.run_dir / "results.json", _json({"summary": summary, "episodes": records}))
+        return summary
+
+    def finish(self) -> float:
+        """The last evaluation and checkpoint, the final evaluation (eval.final_episodes)."""
+        if self.last_eval_step != self.step:
+            self.evaluate()
+        if self.last_save_step != self.step:
+            self.save()
+        if int(self.cfg.eval.final_episodes or 0) > 0:
+            self.evaluate(int(self.cfg.eval.final_episodes), final=True)
+        self.close()
+        return self.last_eval
+
+    # -- checkpoints ----------------------------------------------------------------------
+    def save(self, path: Path | None = None, quiet: bool = False) -> Path:
+        payload = {
+            "agent": self.agent.state_dict(),
+            "step": self.step,
+            "episode": self.episode,
+            "last_eval": self.last_eval,
+            "best_score": self.best_score,
+            "last_eval_step": self.last_eval_step,
+            "rng": checkpoint.rng_state(),
+            "replay_rng": self.replay.rng_state(),
+            "action_space_rng": self.envs.action_space.np_random.bit_generator.state,
+            "config": self.config,
+        }
+        path = checkpoint.save(path or self.checkpoint_path, payload,
+                               keep_previous=path is None)
+        if path == self.checkpoint_path:
+            self.last_save_step = self.step
+            if self.cfg.replay.save:
+                checkpoint.save(self.replay_path, self.replay.state_dict())
+        if not quiet:
+            log.info("checkpoint at step %d: %s", self.step, path)
+        return path
+
+    def load(self) -> None:
+        state, path = checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
+        mismatch = checkpoint.config_mismatch(state["config"], self.config)
+        if mismatch:
+            raise checkpoint.CheckpointError(
+                f"checkpoint {path} was trained with another config; differences "
+                f"(saved -> this run):\n  " + "\n  ".join(mismatch))
+        self.agent.load_state_dict(state["agent"])
+        self.step, self.episode = int(state["step"]), int(state["episode"])
+        self.last_eval, self.best_score = float(state["last_eval"]), float(state["best_score"])
+        self.last_eval_step = int(state["last_eval_step"])
+        checkpoint.set_rng_state(state["rng"])
+        self.replay.set_rng_state(state["replay_rng"])
+        self.envs.action_space.np_random.bit_generator.state = state["action_space_rng"]
+        if self.replay_path.exists():
+            self.replay.load_state_dict(checkpoint.load(self.replay_path))
+            log.info("resumed replay buffer: %d transitions", len(self.replay))
+        else:
+            log.warning("resuming without a saved replay buffer (replay.save=false): "
+                        "it refills from empty")
+        log.info("resumed %s at step %d", path, self.step)
+
+    def close(self) -> None:
+        self.logger.close()
+        self.envs.close()
+        self.eval_env.close()
+
+
+_CHECKPOINT_KEYS = ("agent", "step", "episode", "last_eval", "best_score", "last_eval_step", "rng",
+                    "replay_rng", "action_space_rng", "config")
+
+
+class _EpisodeStats:
+    """One training episode in flight: return, length, reward terms, env time."""
+
+    def __init__(self) -> None:
+        self.ret, self.length, self.env_time = 0.0, 0, 0.0
+        self.terms: dict[str, float] = defaultdict(float)
+
+    def add(self, reward: float, info: dict, env_time: float) -> None:
+        self.ret += reward
+        self.length += 1
+        self.env_time += env_time
+        for name, value in (info.get("reward_terms") or {}).items():
+            self.terms[name] += float(value)
+
+
+class _Averages:
+    """Per-key means of the update metrics (TD3's actor_loss comes every policy_delay updates:
+    it is averaged over the updates that produced it, not over all)."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, float] = defaultdict(float)
+        self.counts: dict[str, int] = defaultdict(int)
+        self.updates, self.time = 0, 0.0
+
+    def add(self, metrics: dict[str, float]) -> None:
+        self.updates += 1
+        for key, value in metrics.items():
+            self.sums[key] += value
+            self.counts[key] += 1
+
+    def means(self) -> dict[str, Any]:
+        out: dict[str, Any] = {key: self.sums[key] / self.counts[key] for key in self.sums}
+        out["updates_per_s"] = self.updates / self.time if self.time else math.nan
+        return out
+
+
+def _json(payload: dict) -> str:
+    import json
+
+    def clean(value: Any) -> Any:
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [clean(v) for v in value]
+        return value
+
+    return json.dumps(clean(payload), indent=1)

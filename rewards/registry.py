@@ -1,0 +1,59 @@
+"""Rewards by name: what `gym.make(..., reward="tile_penalty", reward_kwargs={...})` resolves.
+
+A reward spec is one of: a built reward (anything with `compute` and `reset`), a
+registered name, or a mapping with `_target_` naming a builder inside this
+package (a Hydra node, resolved without Hydra so envs stay config-free and
+vector-env workers can build their own reward from plain data).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from rewards.base import Reward
+from rewards.epuck import epuck_reward
+from rewards.goal import goal_reward
+from rewards.lane import lane_reward
+from rewards.progress import progress_reward
+from rewards.tile_penalty import tile_penalty_reward
+
+REWARDS: dict[str, Callable[..., Reward]] = {
+    "lane": lane_reward,
+    "tile_penalty": tile_penalty_reward,
+    "progress": progress_reward,
+    "goal": goal_reward,
+    "epuck": epuck_reward,
+}
+
+
+def _builder(target: str) -> Callable[..., Reward]:
+    module, _, name = target.rpartition(".")
+    if not module.startswith("rewards"):
+        raise ValueError(f"reward _target_ {target!r}: only builders in the rewards package are allowed")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as err:
+        raise ValueError(f"reward _target_ {target!r} does not exist: {err}") from err
+
+
+def make_reward(spec: Any, kwargs: Mapping[str, Any] | None = None, default: str = "lane") -> Reward:
+    """A built reward from `spec` (see the module docstring); None builds `default`."""
+    kwargs = dict(kwargs or {})
+    if spec is None:
+        spec = default
+    if hasattr(spec, "compute") and hasattr(spec, "reset"):
+        if kwargs:
+            raise ValueError("reward_kwargs given with a reward object that is already built")
+        return spec
+    if isinstance(spec, str):
+        if spec not in REWARDS:
+            raise ValueError(f"reward {spec!r} is not one of {sorted(REWARDS)}")
+        return REWARDS[spec](**kwargs)
+    if isinstance(spec, Mapping):
+        node = dict(spec)
+        if "_target_" not in node:
+            raise ValueError(f"reward config {node}: field '_target_' is missing")
+        return _builder(str(node.pop("_target_")))(**node, **kwargs)
+    raise TypeError(f"reward must be a name, a config mapping or a reward object, got {type(spec).__name__}")
