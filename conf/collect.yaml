@@ -26,7 +26,7 @@ collect:
   # instead of random actions (0: the paper's purely random actions).
   controller_fraction: 0.0
   controller:
-    _target_: driving.controllers.LaneFollowingController
+    _target_: driving.experts.LaneFollowingController
     speed: 0.5
   progress: true
 

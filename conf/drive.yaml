@@ -8,7 +8,7 @@ defaults:
 seed: 0
 steps: 300
 controller:
-  _target_: driving.controllers.LaneFollowingController
+  _target_: driving.experts.LaneFollowingController
   speed: 0.5
 video_fps: 30
 hydra:

@@ -8,7 +8,7 @@ defaults:
 
 checkpoint: ???      # a training checkpoint (its env/obs/reward config is used), or "controller"
 episodes: 3
-seed: 0              # start poses: the evaluator's fixed, seeded poses
+seed: 1000000        # start poses: the evaluator's fixed, seeded poses (as scripts/evaluate.py)
 map: null            # override the map the checkpoint was trained on
 out: outputs/videos/${now:%Y-%m-%d_%H-%M-%S}
 fps: 30
@@ -16,7 +16,7 @@ gif: true            # also a short, downscaled GIF of the first episode (for RE
 gif_frames: 100
 gif_scale: 0.4
 controller:
-  _target_: driving.controllers.LaneFollowingController
+  _target_: driving.experts.LaneFollowingController
   speed: 0.5
 hydra:
   run:

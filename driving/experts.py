@@ -1,4 +1,5 @@
-"""Scripted experts: a PD controller on lane pose (the proof that the geometry works)."""
+"""Scripted experts: the PD lane follower (the proof that the geometry works), the greedy
+goal seeker, and uniform random actions, each usable as a policy (`ExpertPolicy`)."""
 
 from __future__ import annotations
 
@@ -62,3 +63,45 @@ class LaneFollowingController:
         wheels = wheels - over + under
         return np.clip(wheels, low, high).astype(np.float32)
 
+
+
+class GreedyGoalSeeker:
+    """Turn toward the goal and drive, blind to obstacles (the navigation baseline)."""
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, env) -> np.ndarray:
+        base = env.unwrapped
+        _, angle = base.goal_polar()
+        turn = float(np.clip(2.0 * angle, -1.0, 1.0))
+        if base.action_mode == "gas_turning":  # left = gas + turning: + turns clockwise
+            return np.array([0.6 * (1 - abs(turn)), -0.5 * turn], np.float32)
+        return np.array([1.0 - 2.0 * abs(turn), turn], np.float32)
+
+
+class RandomActions:
+    """Uniform random actions from the env's action space (the floor of a table)."""
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, env) -> np.ndarray:
+        space = env.action_space
+        return self.rng.uniform(space.low, space.high).astype(np.float32)
+
+
+class ExpertPolicy:
+    """A scripted expert (it reads the env's privileged state) as a policy obs -> action."""
+
+    def __init__(self, env, expert):
+        self.env, self.expert = env, expert
+
+    def reset(self) -> None:
+        self.expert.reset()
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.expert.act(self.env)

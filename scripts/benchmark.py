@@ -15,9 +15,9 @@ import sys
 from pathlib import Path
 
 SUITES = {
-    "env": "driving.sim.benchmark",
-    "agent": "driving.agents.benchmark",
-    "autoencoder": "autoencoder.benchmark",
+    "env": "driving.analysis.bench_env",
+    "agent": "driving.analysis.bench_agent",
+    "autoencoder": "driving.analysis.bench_autoencoder",
 }
 
 

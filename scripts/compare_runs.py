@@ -10,7 +10,7 @@ import logging
 import hydra
 from omegaconf import DictConfig
 
-from driving.report import write_report
+from driving.analysis.report import write_report
 
 log = logging.getLogger("compare_runs")
 

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import cv2
 import hydra
-import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.utils import instantiate
 from omegaconf import DictConfig
@@ -20,7 +19,10 @@ from tqdm.auto import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from driving.checkpoint import write_text
-from driving.envs.factory import make_env
+from driving.experts import ExpertPolicy
+from driving.training.factory import make_env
+from driving.training.metrics import Start
+from driving.training.rollout import rollout
 from driving.video import VideoRecorder
 
 log = logging.getLogger("drive")
@@ -30,28 +32,23 @@ log = logging.getLogger("drive")
 def main(cfg: DictConfig) -> None:
     out = Path(HydraConfig.get().runtime.output_dir)
     env = make_env(cfg.env, None, cfg.obs, render_mode="rgb_array")
-    controller = instantiate(cfg.controller)
-    obs, info = env.reset(seed=int(cfg.seed))
-    cv2.imwrite(str(out / "camera.png"), cv2.cvtColor(obs, cv2.COLOR_RGB2BGR))
+    policy = ExpertPolicy(env, instantiate(cfg.controller))
     video = VideoRecorder(out, fps=int(cfg.video_fps), max_frames=int(cfg.steps) + 1)
-    video.init(env, "drive")
-    total, dists, steps = 0.0, [], 0
-    with logging_redirect_tqdm():
-        for steps in tqdm(range(1, int(cfg.steps) + 1), desc="drive", unit="step"):  # noqa: B007
-            obs, reward, terminated, truncated, info = env.step(controller.act(env))
-            video.record(env)
-            total += reward
-            dists.append(abs(info["lane_dist"]))
-            if terminated or truncated:
-                break
+
+    def on_reset(env) -> None:
+        cv2.imwrite(str(out / "camera.png"), cv2.cvtColor(env.unwrapped.camera_image(), cv2.COLOR_RGB2BGR))
+        video.init(env, "drive")
+
+    with logging_redirect_tqdm(), tqdm(total=int(cfg.steps), desc="drive", unit="step") as bar:
+        episode = rollout(env, policy, Start(int(cfg.seed)), on_reset=on_reset,
+                          on_step=lambda env, info, r, ret: (video.record(env), bar.update(1)),
+                          max_steps=int(cfg.steps))
     path = video.save()
-    summary = {"steps": steps, "return": total, "lane_progress_m": info["lane_progress_total"],
-               "mean_abs_lane_dist_m": float(np.mean(dists)), "terminated": bool(terminated),
-               "collided": bool(info["collided"]), "off_road": bool(info["off_road"]),
-               "map": str(cfg.env.kwargs.map), "video": str(path), "camera_png": str(out / "camera.png")}
+    summary = {**episode.record(), "map": str(cfg.env.kwargs.map), "video": str(path),
+               "camera_png": str(out / "camera.png")}
     write_text(out / "summary.json", json.dumps(summary, indent=2))
-    log.info("drove %d steps, %.2f m along the lane, return %.1f -> %s", steps,
-             summary["lane_progress_m"], total, out)
+    log.info("drove %d steps, %.2f m along the lane, return %.1f -> %s", episode.episode_length,
+             summary["lane_distance_m"], episode.episode_return, out)
     env.close()
 
 

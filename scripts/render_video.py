@@ -1,6 +1,6 @@
 """Evaluation videos: the camera beside a top-down map with the trajectory, and an overlay.
 
-    python scripts/render_video.py checkpoint=/abs/run/checkpoints/latest.pt episodes=3
+    python scripts/render_video.py checkpoint=RUN_DIR episodes=3      (best.pt, else latest.pt)
     python scripts/render_video.py checkpoint=controller map=town
 
 One H.264 mp4 per episode (camera | top-down, speed, lane distance, reward and
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import asdict
 from pathlib import Path
 
 import cv2
@@ -20,25 +19,58 @@ import hydra
 import imageio.v2 as imageio
 import numpy as np
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from driving import checkpoint as ckpt
-from driving.envs.factory import make_env
-from driving.evaluate import ControllerPolicy, run_episode, start_poses
+from driving.checkpoint import write_text
+from driving.experts import ExpertPolicy
+from driving.training.factory import load_policy, make_env, plain
+from driving.training.rollout import evaluate
 
 log = logging.getLogger("render_video")
 
 
-def load_policy(cfg: DictConfig):
-    """(env config, obs config, reward config, policy factory) from a checkpoint or the expert."""
+def policy_and_env(cfg: DictConfig):
+    """(policy, env): a trained run's agent on its own env, or the PD expert on cfg.env."""
+    overrides = {"map": cfg.map} if cfg.map is not None else {}
     if cfg.checkpoint == "controller":
-        controller = instantiate(cfg.controller)
-        return cfg.env, cfg.obs, cfg.reward, lambda env: ControllerPolicy(env, controller)
-    state = ckpt.load(cfg.checkpoint)
-    run_cfg = OmegaConf.create(state["config"])
-    agent = instantiate(run_cfg.algo, _convert_="all")
-    agent.load_state_dict(state["agent"])
-    return run_cfg.env, run_cfg.obs, run_cfg.get("reward"), lambda env: (lambda obs: agent.act(obs, explore=False))
+        env_cfg = plain(cfg.env)
+        env_cfg["kwargs"] = {**env_cfg.get("kwargs", {}), **overrides}
+        env = make_env(env_cfg, cfg.reward, cfg.obs, render_mode="rgb_array")
+        return ExpertPolicy(env, instantiate(cfg.controller)), env
+    policy = load_policy(cfg.checkpoint)
+    return policy, policy.make_env("rgb_array", **overrides)
+
+
+class EpisodeVideo:
+    """One H.264 mp4 per episode with the overlay, and a GIF of the first."""
+
+    def __init__(self, cfg: DictConfig, out: Path):
+        self.cfg, self.out = cfg, out
+        self.writer, self.gif = None, []
+
+    def begin(self, k: int):
+        self.close()
+        cfg = self.cfg
+        self.writer = imageio.get_writer(self.out / f"episode_{k:02d}.mp4", fps=int(cfg.fps),
+                                         codec="libx264", macro_block_size=2, pixelformat="yuv420p")
+
+        def on_step(env, info, reward, total):
+            frame = overlay(env.render(), info, reward, total)
+            self.writer.append_data(frame)
+            if k == 0 and cfg.gif and len(self.gif) < int(cfg.gif_frames) and info["step"] % 2 == 0:
+                s = float(cfg.gif_scale)
+                self.gif.append(cv2.resize(frame, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
+
+        return on_step, None
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+        if self.gif:
+            imageio.mimsave(self.out / "episode_00.gif", self.gif,
+                            duration=1000 * 2 / int(self.cfg.fps), loop=0)
+            self.gif = []
 
 
 def overlay(frame: np.ndarray, info: dict, reward: float, total: float) -> np.ndarray:
@@ -62,39 +94,19 @@ def overlay(frame: np.ndarray, info: dict, reward: float, total: float) -> np.nd
 def main(cfg: DictConfig) -> None:
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    env_cfg, obs_cfg, reward_cfg, make_policy = load_policy(cfg)
-    env_cfg = OmegaConf.create(OmegaConf.to_container(env_cfg, resolve=True))
-    if cfg.map is not None:
-        env_cfg.kwargs.map = cfg.map
-    env = make_env(env_cfg, reward_cfg, obs_cfg, render_mode="rgb_array")
-    policy = make_policy(env)
-    poses = start_poses(env, int(cfg.episodes), int(cfg.seed) + 10_000)
-    results = []
-    for k, pose in enumerate(poses):
-        path = out / f"episode_{k:02d}.mp4"
-        writer = imageio.get_writer(path, fps=int(cfg.fps), codec="libx264", macro_block_size=2,
-                                    pixelformat="yuv420p")
-        gif_frames: list[np.ndarray] = []
-        total = {"r": 0.0}
-
-        def on_step(env, info, reward, writer=writer, gif_frames=gif_frames, k=k, total=total):
-            total["r"] += float(reward)
-            frame = overlay(env.render(), info, float(reward), total["r"])
-            writer.append_data(frame)
-            if k == 0 and cfg.gif and len(gif_frames) < int(cfg.gif_frames) and info["step"] % 2 == 0:
-                s = float(cfg.gif_scale)
-                gif_frames.append(cv2.resize(frame, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
-
-        metrics = run_episode(env, policy, pose, int(cfg.seed) + k, on_step)
-        writer.close()
-        results.append(asdict(metrics))
-        log.info("episode %d: %d steps, reward %.1f, %.2f m along the lane, %d laps -> %s",
-                 k, metrics.steps, metrics.reward, metrics.lane_distance_m, metrics.laps, path)
-        if gif_frames:
-            imageio.mimsave(out / "episode_00.gif", gif_frames, duration=1000 * 2 / int(cfg.fps), loop=0)
-    ckpt.write_text(out / "metrics.json",
-                    json.dumps({"checkpoint": str(cfg.checkpoint), "episodes": results}, indent=2))
-    env.close()
+    policy, env = policy_and_env(cfg)
+    video = EpisodeVideo(cfg, out)
+    try:
+        summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), video.begin)
+    finally:
+        video.close()
+        env.close()
+    for k, r in enumerate(records):
+        log.info("episode %d: %d steps, return %.1f, %.2f m along the lane, %d laps", k,
+                 r["episode_length"], r["episode_return"], r.get("lane_distance_m", 0.0),
+                 r.get("laps", 0))
+    write_text(out / "metrics.json", json.dumps(
+        {"checkpoint": str(cfg.checkpoint), "summary": summary, "episodes": records}, indent=2))
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ from torch import nn
 from driving import checkpoint
 from driving.agents import DDPGAgent, TD3Agent
 from driving.agents.networks import EnsembleLinear, PaperCNN, build_networks, obs_kind
-from driving.replay import Batch
+from driving.training.replay import Batch
 
 torch.set_num_threads(1)
 
@@ -204,7 +204,7 @@ def test_ensemble_critic_equals_separate_q_functions():
 
 
 def test_benchmark_measure_reports_rate_and_load():
-    from driving.agents.benchmark import measure
+    from driving.analysis.bench_agent import measure
 
     row = measure((8,), "vector", 4, warmup=1, min_updates=2, min_seconds=0.0, windows=2,
                   bf16=True)

@@ -17,7 +17,7 @@ from autoencoder.model import CheckpointMismatch, ConvAutoencoder, checkpoint_pa
 from autoencoder.pretrain import pretrain
 from driving import checkpoint
 from driving.checkpoint import CheckpointError
-from driving.envs.factory import make_env
+from driving.training.factory import make_env
 
 os.environ["WANDB_MODE"] = "disabled"
 torch.set_num_threads(1)
@@ -245,7 +245,7 @@ TINY_TRAIN = ("train.total_steps=60", "train.start_steps=30", "eval.every=60", "
 
 
 def test_tiny_encoded_training_ddpg(tmp_path):
-    from driving.workspace import Workspace
+    from driving.training.workspace import Workspace
 
     ckpt = save_model(tmp_path / "ae.pt")
     ws = Workspace(encoded_env_cfg(ckpt, "algo=ddpg", *TINY_TRAIN), run_dir=tmp_path / "run")

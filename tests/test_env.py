@@ -10,7 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import driving.envs  # noqa: F401
-from driving.controllers import LaneFollowingController
+from driving.experts import LaneFollowingController
 from driving.sim import scene as scene_mod
 
 ENV_ID = "duckdrive/LaneFollowing-v0"

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 import driving.envs  # noqa: F401
-from driving.controllers import LaneFollowingController
-from driving.evaluate import ControllerPolicy, evaluate, start_poses
+from driving.experts import ExpertPolicy, LaneFollowingController
+from driving.training.metrics import LaneMetrics
+from driving.training.rollout import evaluate
 
 
 def test_spinning_in_place_has_no_lane_distance():
@@ -18,33 +19,34 @@ def test_spinning_in_place_has_no_lane_distance():
     env_pure = gym.make("duckdrive/LaneFollowing-v0", map="large_loop", max_episode_steps=200,
                         wheel_low=-1.0)
     pure = lambda obs: np.array([-0.5, 0.5], np.float32)  # noqa: E731
-    res = evaluate(env_pure, pure, episodes=2, seed=0).summary()
-    assert res["lane_distance_m/mean"] == pytest.approx(0.0, abs=1e-6)
-    assert res["net_displacement_per_step_m/mean"] == pytest.approx(0.0, abs=1e-9)
-    assert res["mean_abs_omega/mean"] == pytest.approx(1.2 / 0.102 * 1.0, rel=1e-6)
-    assert res["laps/mean"] == 0 and res["tiles_visited/mean"] == 1
+    res, _ = evaluate(env_pure, pure, episodes=2, seed=0)
+    assert res["lane_distance_m"] == pytest.approx(0.0, abs=1e-6)
+    assert res["net_displacement_per_step_m"] == pytest.approx(0.0, abs=1e-9)
+    assert res["mean_abs_omega"] == pytest.approx(1.2 / 0.102 * 1.0, rel=1e-6)
+    assert res["laps"] == 0 and res["tiles_visited"] == 1
     # The reward can still look fine while the robot goes nowhere: that is the point.
-    res_one = evaluate(env, spin, episodes=1, seed=0).summary()
-    assert res_one["laps/mean"] == 0
+    res_one, _ = evaluate(env, spin, episodes=1, seed=0)
+    assert res_one["laps"] == 0
     env.close()
     env_pure.close()
 
 
 def test_pd_controller_completes_laps_and_stays_in_lane():
     env = gym.make("duckdrive/LaneFollowing-v0", map="loop", max_episode_steps=900)
-    pol = ControllerPolicy(env, LaneFollowingController(speed=0.7))
-    res = evaluate(env, pol, episodes=2, seed=1)
-    s = res.summary()
-    assert s["laps/mean"] >= 2  # the 5 x 5 loop is about 5.5 m; 900 steps at 0.84 m/s is 25 m
-    assert s["collided/mean"] == 0 and s["off_road/mean"] == 0
-    assert s["mean_abs_lateral_m/mean"] < 0.02
-    assert s["lane_distance_m/mean"] > 20
-    assert s["net_displacement_per_step_m/mean"] < s["path_length_m/mean"] / 900
+    pol = ExpertPolicy(env, LaneFollowingController(speed=0.7))
+    s, records = evaluate(env, pol, episodes=2, seed=1)
+    assert s["success"] == 1.0 and all(r["clean_lane_distance_m"] > 20 for r in records)
+    assert s["laps"] >= 2  # the 5 x 5 loop is about 5.5 m; 900 steps at 0.84 m/s is 25 m
+    assert s["collided"] == 0 and s["off_road"] == 0
+    assert s["mean_abs_lateral_m"] < 0.02
+    assert s["lane_distance_m"] > 20
+    assert s["net_displacement_per_step_m"] < s["path_length_m"] / 900
     env.close()
 
 
 def test_fixed_start_poses_are_seeded():
     env = gym.make("duckdrive/LaneFollowing-v0", map="town")
-    assert start_poses(env, 3, 7) == start_poses(env, 3, 7)
-    assert start_poses(env, 3, 7) != start_poses(env, 3, 8)
+    metrics = LaneMetrics()
+    assert metrics.starts(env, 3, 7) == metrics.starts(env, 3, 7)
+    assert metrics.starts(env, 3, 7) != metrics.starts(env, 3, 8)
     env.close()

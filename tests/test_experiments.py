@@ -12,7 +12,8 @@ from hydra import compose, initialize_config_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = str(ROOT / "conf")
-PRESETS = ["ddpg_baseline", "ddpg_modified", "ddpg_encoded", "td3", "td3_tile_penalty"]
+PRESETS = ["paper_ddpg_baseline", "paper_ddpg_modified", "paper_ddpg_encoded", "paper_td3_modified",
+           "paper_td3_tile_penalty"]
 TINY = ["train.total_steps=24", "train.start_steps=16", "eval.every=24", "eval.episodes=1",
         "eval.video=false", "env.max_episode_steps=12", "algo.batch_size=4", "obs.height=60",
         "obs.width=80", "logger=none", "train.progress=false", "checkpoint.every=24"]
@@ -23,21 +24,21 @@ def test_preset_composes(name):
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         cfg = compose("train", overrides=[f"+experiment={name}"])
     expect = {
-        "ddpg_baseline": ("ddpg.DDPGAgent", 10000, "velocity_steering", False),
-        "ddpg_modified": ("ddpg.DDPGAgent", 100000, "wheels", True),
-        "ddpg_encoded": ("ddpg.DDPGAgent", 100000, "wheels", True),
-        "td3": ("td3.TD3Agent", 100000, "wheels", True),
-        "td3_tile_penalty": ("td3.TD3Agent", 100000, "wheels", True),
+        "paper_ddpg_baseline": ("ddpg.DDPGAgent", 10000, "velocity_steering", False),
+        "paper_ddpg_modified": ("ddpg.DDPGAgent", 100000, "wheels", True),
+        "paper_ddpg_encoded": ("ddpg.DDPGAgent", 100000, "wheels", True),
+        "paper_td3_modified": ("td3.TD3Agent", 100000, "wheels", True),
+        "paper_td3_tile_penalty": ("td3.TD3Agent", 100000, "wheels", True),
     }[name]
     assert cfg.algo._target_.endswith(expect[0])
     assert cfg.replay.capacity == expect[1]
     assert cfg.env.kwargs.action_mode == expect[2]
     assert cfg.algo.modified_critic == expect[3]
-    if name == "ddpg_baseline":
+    if name == "paper_ddpg_baseline":
         assert cfg.algo.dropout == 0.5
-    if name == "ddpg_encoded":
+    if name == "paper_ddpg_encoded":
         assert cfg.obs.kind == "encoded"
-    if name == "td3_tile_penalty":
+    if name == "paper_td3_tile_penalty":
         assert cfg.reward._target_.endswith("tile_penalty_reward") and cfg.reward.R == 500
 
 
@@ -61,7 +62,8 @@ def test_tiny_sweep_through_joblib_then_video_and_report(tmp_path):
     # The sweep's results are where the comparison script finds them.
     out = tmp_path / "report"
     subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"),
-                    f"runs=[{tmp_path / 'sweep'}]", f"out={out}"], check=True, cwd=ROOT)
+                    f"runs=[{tmp_path / 'sweep'}]", f"out={out}",
+                    f"hydra.run.dir={tmp_path / 'compare_run'}"], check=True, cwd=tmp_path)
     text = (out / "report.md").read_text()
     assert "`reward.beta=5`" in text and "`reward.beta=20`" in text and "lane_distance_m" in text
     # A video of a trained checkpoint.

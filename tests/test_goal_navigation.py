@@ -12,7 +12,8 @@ from hydra import compose, initialize_config_dir
 
 import driving.envs  # noqa: F401  (registers the ids)
 from driving.envs.goal_navigation import GoalNavigationEnv
-from driving.nav_evaluate import evaluate_navigation, greedy_policy, scenario_seeds
+from driving.experts import ExpertPolicy, GreedyGoalSeeker
+from driving.training.rollout import evaluate
 from driving.sim.sensors import PRESETS, RangeSensor, RayWorld, Solid, make_sensor_spec
 from rewards.epuck import epuck_reward
 
@@ -239,12 +240,12 @@ def test_render_and_bodies_are_reused():
 
 
 def test_seeded_evaluation_is_reproducible():
-    env = GoalNavigationEnv()
-    seeds = scenario_seeds(3)
-    first = evaluate_navigation(env, greedy_policy(env), seeds).summary()
-    again = evaluate_navigation(env, greedy_policy(env), seeds).summary()
-    assert first == again and first["scenarios"] == 3
-    assert first["goal_rate"] + first["collision_rate"] + first["timeout_rate"] == pytest.approx(1.0)
+    env = gym.make("duckdrive/GoalNavigation-v0")
+    policy = ExpertPolicy(env, GreedyGoalSeeker())
+    first, _ = evaluate(env, policy, 3, 1_000_000)
+    again, _ = evaluate(env, policy, 3, 1_000_000)
+    assert first == again and first["episodes"] == 3
+    assert first["reached_goal"] + first["collided"] + first["timed_out"] == pytest.approx(1.0)
     env.close()
 
 
@@ -256,7 +257,7 @@ def _compose(overrides):
 
 
 def test_presets_build_envs():
-    from driving.envs.factory import make_env
+    from driving.training.factory import make_env
 
     for experiment, shape in (("nav_td3", (24,)), ("nav_epuck_ddpg", (10,))):
         cfg = _compose([f"+experiment={experiment}"])
@@ -269,10 +270,10 @@ def test_presets_build_envs():
 
 
 def test_async_vector_env_spawns_workers():
-    from driving.nav_train import make_vector_env
+    from driving.training.factory import make_vector_env
 
     cfg = _compose(["+experiment=nav_td3"])
-    envs = make_vector_env(cfg.env, cfg.reward, 2, asynchronous=True)
+    envs = make_vector_env(cfg.env, cfg.reward, cfg.obs, 2, asynchronous=True)
     try:
         obs, _ = envs.reset(seed=0)
         assert obs.shape == (2, 24)
@@ -283,21 +284,23 @@ def test_async_vector_env_spawns_workers():
         envs.close()
 
 
-def test_tiny_training_run(tmp_path):
-    from driving.nav_train import train
-
-    torch.set_num_threads(1)
-    cfg = _compose(["+experiment=nav_td3", "train.total_steps=400", "train.start_steps=100",
-                    "algo.batch_size=16", "nav.num_envs=2", "nav.asynchronous=false",
-                    "nav.eval_every=200", "nav.eval_scenarios=1", "nav.final_scenarios=2",
-                    "nav.video_episodes=1", "nav.curriculum_steps=200", "nav.hidden=[32,32]",
-                    "env.max_episode_steps=50", "replay.capacity=1000"])
-    result = train(cfg, tmp_path)
-    assert result["steps"] == 400 and result["scenarios"] == 2
-    assert (tmp_path / "checkpoints" / "latest.pt").exists()
-    assert (tmp_path / "eval.jsonl").read_text().count("\n") == 3
-    assert list((tmp_path / "videos").glob("*.mp4"))
+def test_tiny_training_run_through_the_one_workspace(tmp_path):
     from driving import checkpoint
+    from driving.training.workspace import Workspace
 
+    cfg = _compose(["+experiment=nav_td3", "train.total_steps=400", "train.start_steps=100",
+                    "algo.batch_size=16", "train.num_envs=2", "train.asynchronous=false",
+                    "eval.every=200", "eval.episodes=1", "eval.final_episodes=2", "eval.video=true",
+                    "train.curriculum.steps=200", "algo.vector_hidden=[32,32]",
+                    "env.max_episode_steps=50", "replay.capacity=1000", "train.num_threads=1"])
+    Workspace(cfg, run_dir=tmp_path).train()
+    results = __import__("json").loads((tmp_path / "results.json").read_text())
+    assert results["summary"]["episodes"] == 2 and len(results["episodes"]) == 2
+    assert {"reached_goal", "collided", "timed_out", "success"} <= set(results["summary"])
+    assert (tmp_path / "checkpoints" / "latest.pt").exists()
+    assert (tmp_path / "checkpoints" / "best.pt").exists()
+    assert (tmp_path / "eval.jsonl").read_text().count("\n") == 2
+    assert list((tmp_path / "videos").glob("*.mp4"))
     state = checkpoint.load(tmp_path / "checkpoints" / "latest.pt")
     assert state["agent"]["actor"]["head.0.weight"].shape == (32, 24)
+    assert state["step"] == 400

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from driving.replay import ReplayBuffer
+from driving.training.replay import ReplayBuffer
 
 
 def frame(t: int, shape=(4, 5, 3)) -> np.ndarray:

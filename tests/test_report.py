@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from driving.report import find_runs, smooth, write_report
+from driving.analysis.report import find_runs, smooth, write_report
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -14,7 +14,8 @@ from gymnasium import spaces
 from hydra import compose, initialize_config_dir
 
 from driving.checkpoint import CheckpointError
-from driving.workspace import Workspace, set_global_state
+import driving.training.schema  # noqa: F401
+from driving.training.workspace import Workspace, set_global_state
 
 os.environ["WANDB_MODE"] = "disabled"
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,11 +79,11 @@ PIXELS = (f"env.id={DUMMY_ID}", "obs=pixels", "env.max_episode_steps=40", "algo.
 
 def test_pixels_train_checkpoint_resume(tmp_path):
     ws = Workspace(config(*PIXELS, "train.total_steps=100", "eval.video=true"), run_dir=tmp_path)
-    assert ws.cfg.algo.obs_kind == "pixels"
-    assert ws.train() == pytest.approx(read(tmp_path / "eval.jsonl")[-1]["episode_reward"])
+    assert ws.config["algo"]["obs_kind"] == "pixels"
+    assert ws.train() == pytest.approx(read(tmp_path / "eval.jsonl")[-1]["episode_return"])
     train_rows, eval_rows = read(tmp_path / "train.jsonl"), read(tmp_path / "eval.jsonl")
     assert [r["step"] for r in eval_rows] == [50, 100]
-    assert {"episode_reward", "episode_length", "reward_terms/centre", "critic_loss", "q",
+    assert {"episode_return", "episode_length", "reward_terms/centre", "critic_loss", "q",
             "updates_per_s", "env_steps_per_s"} <= set(train_rows[-1])
     assert "reward_terms/off" in eval_rows[0]
     videos = sorted((tmp_path / "videos").glob("*.mp4"))
@@ -107,7 +108,7 @@ def test_vector_resume_with_replay_and_rng(tmp_path):
     overrides = ("algo=ddpg", "algo.batch_size=16", "train.start_steps=50", "eval.every=100",
                  "eval.episodes=1", "eval.video=false", "checkpoint.every=100", "replay.save=true")
     ws = Workspace(config(*overrides, "train.total_steps=200"), run_dir=tmp_path)
-    assert ws.cfg.obs.kind == "vector" and ws.cfg.algo.obs_kind == "vector"
+    assert ws.cfg.obs.kind == "vector" and ws.config["algo"]["obs_kind"] == "vector"
     ws.train()
     filled = len(ws.replay)
     torch_rng = torch.get_rng_state()
@@ -167,10 +168,11 @@ def test_train_script(tmp_path):
 def test_same_seed_same_run(tmp_path):
     overrides = ("algo.batch_size=16", "train.start_steps=100", "train.total_steps=400",
                  "eval.every=400", "eval.episodes=1", "eval.video=false", "seed=7")
-    keys = ("step", "episode_reward", "critic_loss", "q", "actor_loss")
+    keys = ("step", "episode_return", "critic_loss", "q", "actor_loss")
     rows = []
     for name in ("a", "b"):
         Workspace(config(*overrides), run_dir=tmp_path / name).train()
         rows.append([{k: r.get(k) for k in keys} for r in read(tmp_path / name / "train.jsonl")]
-                    + read(tmp_path / name / "eval.jsonl"))
+                    + [{k: r.get(k) for k in ("step", "episode_return", "score")}
+                       for r in read(tmp_path / name / "eval.jsonl")])
     assert rows[0] == rows[1]

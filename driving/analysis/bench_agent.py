@@ -24,18 +24,12 @@ import numpy as np
 import torch
 
 from driving.agents.td3 import TD3Agent
-from driving.replay import Batch, ReplayBuffer
+from driving.analysis.machine import loadavg
+from driving.training.replay import Batch, ReplayBuffer
 
 PIXEL_SHAPE = (120, 160, 3)
 VECTOR_DIM = 480
 
-
-def _loadavg() -> list[float] | None:
-    try:
-        with open("/proc/loadavg") as f:
-            return [float(x) for x in f.read().split()[:3]]
-    except OSError:
-        return None
 
 
 def _batch(obs_shape: tuple[int, ...], size: int, seed: int = 0) -> Batch:
@@ -63,7 +57,7 @@ def measure(obs_shape: tuple[int, ...], obs_kind: str, batch_size: int, warmup: 
     batch = _batch(obs_shape, batch_size)
     for _ in range(warmup):
         agent.update(batch)
-    load_before = _loadavg()
+    load_before = loadavg()
     rates, total = [], 0
     for _ in range(windows):
         updates, start = 0, time.perf_counter()
@@ -77,7 +71,7 @@ def measure(obs_shape: tuple[int, ...], obs_kind: str, batch_size: int, warmup: 
         "obs": obs_kind, "batch_size": batch_size, **agent_kwargs,
         "updates": total, "updates_per_s": round(statistics.median(rates), 3),
         "updates_per_s_best": round(max(rates), 3),
-        "loadavg_before": load_before, "loadavg_after": _loadavg(),
+        "loadavg_before": load_before, "loadavg_after": loadavg(),
     }
 
 

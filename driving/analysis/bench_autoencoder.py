@@ -20,17 +20,11 @@ import torch
 
 from autoencoder.model import ConvAutoencoder
 from autoencoder.pretrain import train_step
+from driving.analysis.machine import loadavg
 
 VARIANTS = {"fp32": (False, False), "fp32_channels_last": (False, True),
             "bf16": (True, False), "bf16_channels_last": (True, True)}
 
-
-def _loadavg() -> str:
-    try:
-        with open("/proc/loadavg") as f:
-            return " ".join(f.read().split()[:3])
-    except OSError:
-        return "n/a"
 
 
 def _rate(fn, items: int, repeats: int) -> float:
@@ -63,14 +57,14 @@ def run(threads: int = 1, batch_size: int = 64, train_steps: int = 4, encode_bat
         optimizer = torch.optim.Adam(model.parameters(), lr=2e-4)
         rate = _rate(lambda m=model, o=optimizer, b=bf16, c=channels_last: train_step(m, o, frames, b, c),
                      batch_size, train_steps)
-        out["pretrain_images_per_s"][name] = {"value": round(rate, 1), "loadavg": _loadavg()}
+        out["pretrain_images_per_s"][name] = {"value": round(rate, 1), "loadavg": loadavg()}
         model.eval()
         rate = _rate(lambda m=model, b=bf16, c=channels_last: m.encode(batch, bf16=b, channels_last=c),
                      encode_batch, encode_repeats)
-        out["encode_frames_per_s"][name] = {"value": round(rate, 1), "loadavg": _loadavg()}
+        out["encode_frames_per_s"][name] = {"value": round(rate, 1), "loadavg": loadavg()}
         rate = _rate(lambda m=model, b=bf16, c=channels_last: m.encode(single, bf16=b, channels_last=c),
                      1, single_repeats)
-        out["encode_single_frame_per_s"][name] = {"value": round(rate, 1), "loadavg": _loadavg()}
+        out["encode_single_frame_per_s"][name] = {"value": round(rate, 1), "loadavg": loadavg()}
     for key in ("pretrain_images_per_s", "encode_frames_per_s", "encode_single_frame_per_s"):
         base = out[key]["fp32"]["value"]
         out[key.replace("_per_s", "_ratio_to_fp32")] = {

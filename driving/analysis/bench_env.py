@@ -8,13 +8,7 @@ import time
 
 import numpy as np
 
-
-def loadavg() -> str:
-    try:
-        with open("/proc/loadavg") as f:
-            return f.read().strip()
-    except OSError:
-        return "n/a"
+from driving.analysis.machine import loadavg
 
 
 def _measure(backend: str, height: int, width: int, steps: int, map_name: str, seed: int) -> dict:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -11,12 +10,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from driving.checkpoint import write_text
+from driving.files import read_jsonl, write_text
 
-DRIVING_KEYS = (
-    "lane_distance_m/mean", "tiles_visited/mean", "laps/mean", "mean_abs_lateral_m/mean",
-    "mean_abs_heading_rad/mean", "collided/mean", "off_road/mean", "mean_abs_omega/mean",
-    "net_displacement_per_step_m/mean", "survival_time_s/mean",
+# Keys of the eval schema (driving/training/metrics.py) the table shows where runs have them.
+TABLE_KEYS = (
+    "success", "lane_distance_m", "tiles_visited", "laps", "mean_abs_lateral_m",
+    "mean_abs_heading_rad", "collided", "off_road", "mean_abs_omega",
+    "net_displacement_per_step_m", "survival_time_s", "reached_goal", "timed_out", "path_ratio",
 )
 
 
@@ -43,21 +43,6 @@ class Run:
         return next((o.split("=", 1)[1] for o in self.overrides if o.startswith("seed=")), "0")
 
 
-def _read_jsonl(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    rows = []
-    for k, line in enumerate(path.read_text().splitlines()):
-        line = line.strip()
-        if not line:
-            continue
-        try:
-            rows.append(json.loads(line))
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{path}: line {k + 1} is not JSON ({e.msg})") from None
-    return rows
-
-
 def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
     """Every folder under `roots` (runs or sweep folders) that holds an eval.jsonl."""
     runs = []
@@ -69,8 +54,8 @@ def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
             folder = ev.parent
             ov_path = folder / ".hydra" / "overrides.yaml"
             overrides = yaml.safe_load(ov_path.read_text()) if ov_path.exists() else []
-            evals = _read_jsonl(ev)
-            train = _read_jsonl(folder / "train.jsonl")
+            evals = read_jsonl(ev)
+            train = read_jsonl(folder / "train.jsonl")
             start = (folder / ".hydra" / "config.yaml")
             wall = ev.stat().st_mtime - start.stat().st_mtime if start.exists() else None
             steps = max([int(r.get("step", 0)) for r in train[-1:] + evals[-1:]] or [0])
@@ -99,14 +84,14 @@ def _fmt(v) -> str:
 
 
 def markdown_table(runs: list[Run]) -> str:
-    present = [k for k in DRIVING_KEYS if any(k in (r.evals[-1] if r.evals else {}) for r in runs)]
-    head = ["run", "seed", "steps", "wall time (min)", "final eval reward"] + [k.replace("/mean", "") for k in present]
+    present = [k for k in TABLE_KEYS if any(k in (r.evals[-1] if r.evals else {}) for r in runs)]
+    head = ["run", "seed", "steps", "wall time (min)", "final eval return"] + list(present)
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in sorted(runs, key=lambda r: (r.label, r.seed)):
         last = r.evals[-1] if r.evals else {}
         row = [f"`{r.label}`", r.seed, str(r.train_steps),
                _fmt(r.wall_time_s / 60 if r.wall_time_s is not None else None),
-               _fmt(last.get("episode_reward"))] + [_fmt(last.get(k)) for k in present]
+               _fmt(last.get("episode_return"))] + [_fmt(last.get(k)) for k in present]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
@@ -127,7 +112,7 @@ def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = ""
         curves = []
         for r in rs:
             s = np.array([e["step"] for e in r.evals], dtype=float)
-            v = smooth(np.array([e["episode_reward"] for e in r.evals], dtype=float), window)
+            v = smooth(np.array([e["episode_return"] for e in r.evals], dtype=float), window)
             curves.append(np.interp(steps, s, v, right=np.nan))
         c = np.array(curves)
         mean = np.nanmean(c, axis=0)
@@ -135,8 +120,8 @@ def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = ""
         if len(rs) > 1:
             ax.fill_between(steps, np.nanmin(c, axis=0), np.nanmax(c, axis=0), alpha=0.2)
     ax.set_xlabel("environment steps")
-    ax.set_ylabel(f"eval reward (running mean, window {window})")
-    ax.set_title(title or "evaluation reward")
+    ax.set_ylabel(f"eval return (running mean, window {window})")
+    ax.set_title(title or "evaluation return")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -150,22 +135,21 @@ def controller_reference(run: Run, speed: float = 0.5) -> dict:
     """Evaluate the scripted PD expert exactly as `run` was evaluated (env, reward, start poses)."""
     from omegaconf import OmegaConf
 
-    from driving.controllers import LaneFollowingController
-    from driving.envs.factory import make_env
-    from driving.evaluate import ControllerPolicy, evaluate, start_poses
+    from driving.experts import ExpertPolicy, LaneFollowingController
+    from driving.training.factory import make_env
+    from driving.training.metrics import EVAL_SEED_OFFSET
+    from driving.training.rollout import evaluate
 
     cfg = OmegaConf.load(run.path / ".hydra" / "config.yaml")
     obs = {"kind": "pixels", "height": cfg.obs.get("height", 120), "width": cfg.obs.get("width", 160)}
     env = make_env(cfg.env, cfg.get("reward"), obs)
+    seed = cfg.eval.get("seed")
+    seed = int(seed) if seed is not None else int(cfg.seed) + EVAL_SEED_OFFSET
     try:
-        episodes = int(cfg.eval.episodes)
-        poses = start_poses(env, episodes, int(cfg.seed) + 10_000)
-        result = evaluate(env, ControllerPolicy(env, LaneFollowingController(speed=speed)),
-                          episodes=episodes, poses=poses)
+        summary, _ = evaluate(env, ExpertPolicy(env, LaneFollowingController(speed=speed)),
+                              int(cfg.eval.episodes), seed)
     finally:
         env.close()
-    summary = result.summary()
-    summary["episode_reward"] = summary["reward/mean"]
     return summary
 
 

@@ -376,6 +376,10 @@ class GoalNavigationEnv(gym.Env):
                                       False, False)
         return self._observe(), self._info(self._last, {})
 
+    def goal_polar(self) -> tuple[float, float]:
+        """(distance, angle) of the goal from the robot: what the greedy expert steers by."""
+        return self._goal_polar()
+
     def _goal_polar(self) -> tuple[float, float]:
         s = self.state
         dx, dy = self.goal[0] - s.x, self.goal[1] - s.y

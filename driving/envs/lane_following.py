@@ -254,9 +254,9 @@ class LaneFollowingEnv(gym.Env):
     def _observe(self) -> np.ndarray:
         if self.observation == "state":
             return self._state_observation()
-        return self._camera()
+        return self.camera_image()
 
-    def _camera(self) -> np.ndarray:
+    def camera_image(self) -> np.ndarray:
         return self.scene.render_camera(self.state.x, self.state.y, self.state.heading)
 
     def _state_observation(self) -> np.ndarray:
@@ -319,7 +319,7 @@ class LaneFollowingEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        cam = self._camera()
+        cam = self.camera_image()
         h = 240
         cam = cv2.resize(cam, (int(round(cam.shape[1] * h / cam.shape[0])), h), interpolation=cv2.INTER_NEAREST)
         return np.ascontiguousarray(np.concatenate([cam, self.topdown(h)], axis=1))

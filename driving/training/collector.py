@@ -51,7 +51,7 @@ class Steps:
 
 class Collector:
     def __init__(self, env_cfg: Any, reward_cfg: Any, obs_cfg: Any, num_envs: int, seed: int,
-                 overlap: bool = False):
+                 overlap: bool = False, asynchronous: bool = True):
         self.num_envs, self.seed = int(num_envs), int(seed)
         self.env: gym.Env | None = None
         self.vector: gym.vector.VectorEnv | None = None
@@ -60,7 +60,7 @@ class Collector:
             self.observation_space, self.action_space = self.env.observation_space, self.env.action_space
         else:
             self.vector = make_vector_env(env_cfg, reward_cfg, obs_cfg, self.num_envs,
-                                          asynchronous=overlap or self.num_envs > 1)
+                                          asynchronous=overlap or asynchronous)
             self.observation_space = self.vector.single_observation_space
             self.action_space = self.vector.single_action_space
         self._resets = 0

@@ -46,6 +46,8 @@ class TrainConfig:
     """Envs feeding the one replay (1: in the learner's process; more: spawned workers)."""
     overlap: bool = False
     """Step the envs in spawned workers while the learner updates (both cores at work)."""
+    asynchronous: bool = True
+    """num_envs > 1: the envs run in spawned workers; false: all in this process (SyncVectorEnv)."""
     num_threads: int = 1
     """torch threads of the learner. One by default: on this 2-core machine the renderer wants a core,
     and two threads measured 3-7x slower than one under a busy neighbour."""

@@ -85,7 +85,8 @@ class Workspace:
         set_global_state(cfg.seed, cfg.train.num_threads)
 
         t = cfg.train
-        self.envs = Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed, t.overlap)
+        self.envs = Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed, t.overlap,
+                              t.asynchronous)
         eval_env_cfg = OmegaConf.merge(cfg.env, {"kwargs": cfg.eval.env_kwargs or {}})
         self.eval_env = make_env(eval_env_cfg, cfg.get("reward"), cfg.obs,
                                  render_mode="rgb_array" if cfg.eval.video else None)
@@ -282,7 +283,7 @@ class Workspace:
         if path == self.checkpoint_path:
             self.last_save_step = self.step
             if self.cfg.replay.save:
-                checkpoint.save(self.replay_path, self.replay.state_dict())
+                checkpoint.save(self.replay_path, self.replay.state_dict(), keep_previous=False)
         if not quiet:
             log.info("checkpoint at step %d: %s", self.step, path)
         return path

@@ -1,0 +1,28 @@
+# python scripts/evaluate.py run=RUN_DIR                      # a trained run (best.pt, else latest.pt)
+# python scripts/evaluate.py run=RUN_DIR map=town episodes=20  # generalisation to another map
+# python scripts/evaluate.py policy=expert                    # the PD lane follower on env below
+# python scripts/evaluate.py policy=greedy +experiment=nav_td3  # navigation baselines: greedy, random
+# One episode loop and one schema for every env (driving/training/metrics.py).
+defaults:
+  - env: lane_following
+  - obs: pixels
+  - reward: lane
+  - _self_
+
+run: null            # a run folder or checkpoint file (its own env/obs/reward config is used)
+checkpoint: best.pt  # which checkpoint of a run folder (latest.pt where it has no best.pt)
+policy: agent        # agent (needs run) | expert (PD lane follower) | greedy (goal seeker) | random
+episodes: 20
+seed: 1000000        # starts: lane poses / navigation scenarios drawn from this seed, the same for every policy
+map: null            # evaluate on another map than the run trained on
+video_episodes: 1    # mp4s of the first episodes, in videos/
+name: null           # the row's name in eval.md (default: the policy, or the run folder)
+out: outputs/evaluate/${now:%Y-%m-%d_%H-%M-%S}
+expert:
+  _target_: driving.experts.LaneFollowingController
+  speed: 0.5
+hydra:
+  run:
+    dir: ${out}
+  job:
+    chdir: false
