@@ -28,7 +28,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 from autoencoder.data import FrameDataset, batches
 from autoencoder.model import ConvAutoencoder, checkpoint_payload, to_input
 from driving import checkpoint
-from driving.logger import Logger
+from driving.training.logger import Logger
 
 log = logging.getLogger(__name__)
 

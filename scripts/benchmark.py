@@ -29,7 +29,7 @@ def main(argv: list[str]) -> None:
     out = Path(opts.pop("out", f"outputs/benchmarks/{suite}.json"))
     import importlib
 
-    from driving.checkpoint import write_text
+    from driving.files import write_text
 
     mod = importlib.import_module(SUITES[suite])
     result = mod.run(out) if suite == "agent" else mod.run(**{k: int(v) if v.isdigit() else v for k, v in opts.items()})

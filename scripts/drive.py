@@ -18,12 +18,12 @@ from omegaconf import DictConfig
 from tqdm.auto import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
-from driving.checkpoint import write_text
 from driving.experts import ExpertPolicy
+from driving.files import write_text
 from driving.training.factory import make_env
 from driving.training.metrics import Start
 from driving.training.rollout import rollout
-from driving.video import VideoRecorder
+from driving.training.video import VideoRecorder
 
 log = logging.getLogger("drive")
 

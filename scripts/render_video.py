@@ -21,8 +21,8 @@ import numpy as np
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
-from driving.checkpoint import write_text
 from driving.experts import ExpertPolicy
+from driving.files import write_text
 from driving.training.factory import load_policy, make_env, plain
 from driving.training.rollout import evaluate
 

@@ -7,14 +7,13 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-import torch
 from hydra import compose, initialize_config_dir
 
 import driving.envs  # noqa: F401  (registers the ids)
 from driving.envs.goal_navigation import GoalNavigationEnv
 from driving.experts import ExpertPolicy, GreedyGoalSeeker
-from driving.training.rollout import evaluate
 from driving.sim.sensors import PRESETS, RangeSensor, RayWorld, Solid, make_sensor_spec
+from driving.training.rollout import evaluate
 from rewards.epuck import epuck_reward
 
 os.environ["WANDB_MODE"] = "disabled"

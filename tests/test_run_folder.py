@@ -12,7 +12,7 @@ import torch
 from driving import checkpoint
 from driving.checkpoint import CheckpointError, config_mismatch
 from driving.files import JsonlError, read_jsonl
-from driving.logger import Logger
+from driving.training.logger import Logger
 
 NO_WANDB = {"wandb": False}
 

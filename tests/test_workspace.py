@@ -13,8 +13,8 @@ import torch
 from gymnasium import spaces
 from hydra import compose, initialize_config_dir
 
-from driving.checkpoint import CheckpointError
 import driving.training.schema  # noqa: F401
+from driving.checkpoint import CheckpointError
 from driving.training.workspace import Workspace, set_global_state
 
 os.environ["WANDB_MODE"] = "disabled"

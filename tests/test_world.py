@@ -77,8 +77,31 @@ def test_pose_forms_agree():
     ({"tile_size": TS, "tiles": [["grass", "roundabout/N"]]}, "row 0, column 1: unknown tile kind 'roundabout'"),
     ({"tile_size": TS, "tiles": [["straight/Q"]]}, "bad orientation 'Q'"),
     ({"tile_size": TS, "tiles": [["grass"]], "objects": [{"kind": "duckie", "pos": [9, 9]}]}, "object 'object0'"),
-    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"ufo": {"kind": "ufo", "pos": [0.5, 0.5]}}}, "object 'ufo': unknown kind"),
     ({"tile_size": TS, "tiles": [["grass"]], "objects": [{"kind": "duckie"}]}, "no pose"),
+    ({"tile_size": float("inf"), "tiles": [["straight/N"]]}, "'tile_size' (metres) must be finite"),
+    ({"tile_size": 1e9, "tiles": [["straight/N"]]}, "'tile_size' (metres) must be in [0.05, 10]"),
+    ({"tile_size": float("nan"), "tiles": [["straight/N"]]}, "'tile_size' (metres) must be finite"),
+    ({"tile_size": "wide", "tiles": [["straight/N"]]}, "'tile_size' (metres) must be a number"),
+    ({"tile_size": True, "tiles": [["straight/N"]]}, "'tile_size' (metres) must be a number"),
+    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"d": {"kind": "duckie", "pos": [0.5, 0.5], "height": "tall"}}},
+     "object 'd': 'height' (metres) must be a number, got 'tall'"),
+    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"d": {"kind": "duckie", "pos": [0.5, 0.5], "rotate": "left"}}},
+     "object 'd': 'rotate' must be a number"),
+    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"d": {"kind": "duckie", "pos": [0.5, 0.5], "scale": [1]}}},
+     "object 'd': 'scale' must be a number"),
+    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"d": {"kind": "duckie", "pos": [0.5, 0.5], "height": -0.1}}},
+     "object 'd': 'height' (metres) must be in [0, 50]"),
+    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"d": {"kind": "duckie", "pos": ["a", 0.5]}}},
+     "object 'd': 'pos' (tile units)[0] must be a number"),
+    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"d": {"kind": "duckie", "pos": [0.5, 0.5], "optional": "yes"}}},
+     "object 'd': 'optional' must be true or false"),
+    ({"tile_size": TS, "tiles": [["grass"]], "objects": {"s": {"kind": "sign_stop", "attach": {"tile": [0, 0], "slot": [1]}}}},
+     "object 's': 'attach' needs tile: [i, j] and slot 0..7"),
+    ({"tile_size": TS, "tiles": [["straight/N"]], "start_tile": [0.0, 0]}, "'start_tile' must be [i, j] of integers"),
+    ({"tile_size": TS, "tiles": [["straight/N"]], "start_pose": [5.0, 0.3, 90]}, "'start_pose' (5.00, 0.30) m is off the map"),
+    ({"tile_size": TS, "tiles": [["straight/N", "grass"]], "start_pose": [0.88, 0.3, 90]}, "is off the road"),
+    ({"tile_size": TS, "tiles": [["straight/N"]], "start_pose": {"x": 1}}, "'start_pose' must be"),
+    ({"tile_size": TS, "tiles": [[]]}, "tiles row 0 must be a non-empty list"),
 ])
 def test_bad_maps_name_file_and_field(data, needle, tmp_path):
     path = tmp_path / "bad.yaml"
@@ -86,6 +109,36 @@ def test_bad_maps_name_file_and_field(data, needle, tmp_path):
     with pytest.raises(MapError) as err:
         load_map(path)
     assert str(path) in str(err.value) and needle in str(err.value)
+
+
+def test_unknown_kind_is_an_error_when_strict(tmp_path):
+    path = tmp_path / "ufo.yaml"
+    path.write_text(yaml.safe_dump({"tile_size": TS, "tiles": [["grass"]],
+                                    "objects": {"ufo": {"kind": "ufo", "pos": [0.5, 0.5]}}}))
+    with pytest.raises(MapError, match=r"ufo.yaml: object 'ufo': unknown kind 'ufo'.*\(strict\)"):
+        load_map(path, strict=True)
+
+
+def test_a_map_too_large_to_parse_is_refused_before_building_tiles():
+    row = ["grass"] * 1000
+    with pytest.raises(MapError, match="huge: 1000 x 1000 tiles is too large"):
+        parse_map({"tile_size": TS, "tiles": [row] * 1000}, "huge")
+
+
+def test_start_pose_on_the_road_loads_in_both_forms():
+    tiles = [["straight/N"]]
+    m = parse_map({"tile_size": TS, "tiles": tiles, "start_pose": [0.22, 0.3, 90]})
+    assert m.start_pose == pytest.approx((0.22, 0.3, math.pi / 2))
+    g = parse_map({"tile_size": TS, "tiles": tiles, "start_pose": [[0.22, 0.0, 0.2], 1.0]})
+    assert g.start_pose == pytest.approx((0.22, TS - 0.2, 1.0))
+
+
+def test_a_map_without_road_has_no_lane_geometry(tmp_path):
+    path = tmp_path / "field.yaml"
+    path.write_text(yaml.safe_dump({"tile_size": TS, "tiles": [["grass", "floor"]]}))
+    m = load_map(path)  # arenas (goal navigation) are maps without road
+    with pytest.raises(MapError, match=r"field.yaml: no drivable tile \(only floor, grass\)"):
+        geometry(m)
 
 
 def test_unparseable_yaml_names_file(tmp_path):

@@ -10,11 +10,11 @@ from typing import Any
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
-from driving.checkpoint import write_text
 from driving.experts import ExpertPolicy, GreedyGoalSeeker, RandomActions
+from driving.files import write_text
 from driving.training.factory import load_policy, make_env, plain, resolve_checkpoint
 from driving.training.rollout import evaluate
-from driving.video import VideoRecorder
+from driving.training.video import VideoRecorder
 
 log = logging.getLogger(__name__)
 TABLE_KEYS = ("success", "episode_return", "episode_length", "terminated", "lane_distance_m", "laps",

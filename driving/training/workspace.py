@@ -38,14 +38,15 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from driving import checkpoint
 from driving.agents.networks import obs_kind
-from driving.logger import Logger
+from driving.files import write_text
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import make_agent, make_env
+from driving.training.logger import Logger
 from driving.training.metrics import EVAL_SEED_OFFSET, metrics_for
 from driving.training.replay import VectorReplay
 from driving.training.rollout import evaluate
-from driving.video import VideoRecorder
+from driving.training.video import VideoRecorder
 
 log = logging.getLogger(__name__)
 
@@ -250,7 +251,7 @@ class Workspace:
         log.info("eval at step %d: %s %.3f (best %.3f), return %.2f over %d episodes", self.step,
                  self.eval_metrics.criterion, score, self.best_score, summary["episode_return"], n)
         if final:
-            checkpoint.write_text(self.run_dir / "results.json", _json({"summary": summary, "episodes": records}))
+            write_text(self.run_dir / "results.json", _json({"summary": summary, "episodes": records}))
         return summary
 
     def finish(self) -> float:

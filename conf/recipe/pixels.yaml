@@ -1,0 +1,16 @@
+# @package _global_
+# The learning recipe from raw 120 x 160 camera frames (the paper's CNN, one shared encoder
+# trained by the critic, bf16 autocast and channels_last on this CPU).
+#   python scripts/train.py +recipe=pixels seed=0
+defaults:
+  - state
+  - override /obs: pixels
+  - _self_
+
+algo:
+  shared_encoder: true
+  bf16: true
+  channels_last: true
+  dropout: 0.0
+replay:
+  capacity: 50000

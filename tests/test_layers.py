@@ -1,0 +1,93 @@
+"""The layer contract of ARCHITECTURE.md, enforced: imports run downward only.
+
+An AST walk rather than import-linter: it needs no extra dependency, sees imports
+inside functions (the lazy ones a layer violation likes to hide in) and fits on a
+screen. Layers, bottom first; a module may import its own layer's package and any
+layer below, never above; the packages of one layer that are listed as
+independent never import each other.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+LAYERS = [
+    ("driving.files", "driving.checkpoint"),
+    ("rewards", "autoencoder.model", "autoencoder.data"),
+    ("driving.world",),
+    ("driving.sim",),
+    ("driving.envs", "driving.agents", "driving.experts"),
+    ("driving.training", "autoencoder.pretrain"),
+    ("driving.analysis",),
+]
+INDEPENDENT = [("driving.envs", "driving.agents"), ("driving.experts", "driving.agents"),
+               ("rewards", "autoencoder.model"), ("rewards", "autoencoder.data")]
+EXCEPTIONS: set[tuple[str, str]] = set()
+"""(importer, imported) pairs allowed for now; each redesign move deletes one. Empty: none left."""
+
+
+def unit(module: str) -> tuple[int, str] | None:
+    """(layer index, the layer entry the module belongs to), or None outside the contract."""
+    for index, entries in enumerate(LAYERS):
+        for entry in entries:
+            if module == entry or module.startswith(entry + "."):
+                return index, entry
+    return None
+
+
+def project_modules():
+    for package in ("driving", "rewards", "autoencoder"):
+        for path in sorted((ROOT / package).rglob("*.py")):
+            name = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+            yield name.removesuffix(".__init__"), path
+
+
+def imports(path: Path) -> set[str]:
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.add(node.module)
+            found.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return {m for m in found if m.split(".")[0] in ("driving", "rewards", "autoencoder")}
+
+
+def violations() -> list[tuple[str, str]]:
+    bad = []
+    for name, path in project_modules():
+        mine = unit(name)
+        if mine is None:
+            continue
+        for imported in imports(path):
+            theirs = unit(imported)
+            if theirs is None or theirs[1] == mine[1]:
+                continue
+            pair = {mine[1], theirs[1]}
+            if theirs[0] > mine[0] or any(pair == set(p) for p in INDEPENDENT):
+                bad.append((name, imported))
+    return sorted(set(bad))
+
+
+def test_every_module_belongs_to_a_layer():
+    outside = [name for name, _ in project_modules()
+               if unit(name) is None and name not in ("driving", "autoencoder")]
+    assert outside == []
+
+
+def test_imports_run_downward_only():
+    assert [v for v in violations() if v not in EXCEPTIONS] == []
+
+
+def test_no_exception_is_left_over():
+    assert EXCEPTIONS == set(), "the layer contract holds with no exceptions"
+
+
+def test_the_contract_catches_an_upward_import(tmp_path, monkeypatch):
+    fake = tmp_path / "driving" / "world"
+    fake.mkdir(parents=True)
+    (fake / "bad.py").write_text("from driving.training.workspace import Workspace\n")
+    assert imports(fake / "bad.py") >= {"driving.training.workspace"}
+    assert unit("driving.world.bad")[0] < unit("driving.training.workspace")[0]

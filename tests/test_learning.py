@@ -1,0 +1,132 @@
+"""The learning issue's pieces: the state observation, the best-checkpoint rule, the recipe
+presets, typed config errors, and a tiny overlapped training run."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from hydra.errors import ConfigCompositionException
+from omegaconf.errors import ValidationError
+
+import driving.envs  # noqa: F401
+from driving.envs.lane_following import STATE_FIELDS
+from driving.experts import LaneFollowingController
+from driving.training.factory import load_policy, make_env
+from driving.training.workspace import Workspace, exploration_at
+
+os.environ["WANDB_MODE"] = "disabled"
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def config(*overrides: str):
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        return compose("train", overrides=["logger=none", "train.progress=false", *overrides])
+
+
+TINY_STATE = ("+recipe=state", "env.kwargs.map=loop", "env.max_episode_steps=40",
+              "train.total_steps=240", "train.start_steps=80", "algo.batch_size=16",
+              "algo.vector_hidden=[32,32]", "eval.every=120", "eval.episodes=2",
+              "eval.final_episodes=2", "checkpoint.every=120", "replay.capacity=2000")
+
+
+def test_state_observation_reads_the_lane_pose_the_expert_steers_by():
+    env = gym.make("duckdrive/LaneFollowing-v0", map="large_loop", observation="state")
+    obs, info = env.reset(seed=3)
+    assert env.observation_space.shape == (len(STATE_FIELDS),) and obs.dtype == np.float32
+    assert obs[0] == pytest.approx(info["lane_dist"] / 0.1, abs=1e-5)
+    assert obs[1] == pytest.approx(info["lane_angle"], abs=1e-5) and obs[2] == 1.0
+    action = np.array([0.6, 0.4], np.float32)
+    obs, *_ = env.step(action)
+    np.testing.assert_allclose(obs[-2:], action, atol=1e-6)  # the previous action
+    assert obs[6] > 0  # moving forward
+    env.close()
+
+
+def test_state_observation_sees_a_curve_ahead_before_the_robot_is_in_it():
+    env = gym.make("duckdrive/LaneFollowing-v0", map="large_loop", observation="state",
+                   max_episode_steps=400)
+    expert = LaneFollowingController(speed=0.5)
+    env.reset(seed=0)
+    seen_ahead_first = False
+    for _ in range(400):
+        obs, *_ , info = env.step(expert.act(env))
+        if abs(obs[5]) > 0.1 and abs(obs[3]) < 1e-6:  # curvature 0.5 m ahead, none here
+            seen_ahead_first = True
+            break
+    assert seen_ahead_first
+    env.close()
+
+
+def test_obs_vector_on_an_env_without_a_vector_observation_is_an_error():
+    with pytest.raises(ValueError, match="obs=vector: duckdrive/LaneFollowing-v0 has no vector"):
+        make_env({"id": "duckdrive/LaneFollowing-v0", "kwargs": {"map": "straight"}}, None,
+                 {"kind": "vector"})
+
+
+@pytest.mark.parametrize("recipe", ["state", "encoded", "pixels"])
+def test_recipe_presets_compose(recipe):
+    cfg = config(f"+recipe={recipe}")
+    assert cfg.obs.kind == recipe and cfg.algo._target_.endswith("TD3Agent")
+    assert cfg.reward.terminal == "add" and cfg.reward.off_road_value == -10
+    assert cfg.train.num_threads == 1 and cfg.eval.seed == 1_000_000
+
+
+@pytest.mark.parametrize("override, key", [
+    ("train.total_steps=-5", "train.total_steps"), ("algo.batch_size=0", "algo.batch_size"),
+    ("eval.every=0", "eval.every"), ("checkpoint.every=0", "checkpoint.every"),
+    ("eval.episodes=0", "eval.episodes"), ("train.updates_per_step=-1", "train.updates_per_step"),
+])
+def test_impossible_values_fail_before_anything_is_built(override, key, tmp_path):
+    with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+        Workspace(config("env=pendulum", override), run_dir=tmp_path)
+    assert not (tmp_path / "train.jsonl").exists()
+
+
+def test_wrong_types_fail_at_composition_naming_the_key():
+    with pytest.raises((ConfigCompositionException, ValidationError), match="total_steps"):
+        config("train.total_steps=abc")
+
+
+def test_exploration_schedule_decays_linearly_then_holds():
+    assert exploration_at(0, 1.0, 0.1, 100) == 1.0
+    assert exploration_at(50, 1.0, 0.1, 100) == pytest.approx(0.55)
+    assert exploration_at(500, 1.0, 0.1, 100) == pytest.approx(0.1)
+    assert exploration_at(500, 0.3, None, 100) == 0.3
+
+
+def test_best_checkpoint_keeps_the_best_driving_evaluation(tmp_path):
+    ws = Workspace(config(*TINY_STATE), run_dir=tmp_path)
+    ws.train()
+    evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
+    assert all(e["criterion"] == "clean_lane_distance_m" for e in evals)
+    best = max(evals, key=lambda e: e["score"])
+    state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
+    assert state["step"] == best["step"] and state["best_score"] == best["score"]
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert len(results["episodes"]) == 2 and "laps" in results["summary"]
+    # The run folder alone rebuilds the agent and its env (best.pt first).
+    policy = load_policy(tmp_path)
+    assert policy.checkpoint.name == "best.pt"
+    env = policy.make_env()
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.contains(policy.act(obs))
+    env.close()
+
+
+def test_tiny_overlapped_training_run_in_spawned_workers(tmp_path):
+    ws = Workspace(config(*TINY_STATE, "train.num_envs=2", "train.overlap=true",
+                          "eval.final_episodes=0"), run_dir=tmp_path)
+    assert ws.envs.vector is not None
+    ws.train()
+    rows = [json.loads(line) for line in (tmp_path / "train.jsonl").read_text().splitlines()]
+    assert rows and all(r["episode_length"] <= 40 for r in rows)
+    assert [r["step"] for r in rows] == sorted(r["step"] for r in rows)
+    state = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)
+    assert state["step"] == 240 and state["agent"]["num_updates"] > 100
