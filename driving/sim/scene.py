@@ -1,35 +1,38 @@
 """The pybullet world of one map: one textured ground quad, object meshes, the robot.
 
 Built once per env; reset moves bodies and never rebuilds (rebuilding leaks
-memory in the EGL plugin). All scenes of a process live in one shared pybullet
-client, each at its own offset 50 m apart (far beyond the camera's far plane):
-the EGL plugin holds one GL context per process, and unloading it from any
-client (which disconnecting a client does) blanks every other client's camera. Rendering uses pybullet's EGL plugin in its
-projective-texture mode by default: uv = (P V x).xy / w with V = identity and a
-P that maps the texture's world square onto [0, 1]^2, so the whole baked map is
-one texture lookup and no shadow map is drawn. TinyRenderer (CPU) is the named
-fallback; it samples the quad's own uv, laid out to match.
+memory in the EGL plugin). All scenes of a process live in the one shared
+pybullet client of driving/sim/client.py, each as a group of bodies that is
+staged at the origin before its camera renders (so a pose gives the same pixels
+in any env) and parked out of sight otherwise. A closed scene's bodies wait in
+a small pool for the next scene of the same map; when the pool overflows and no
+scene is open, the client is dropped, which is the only way pybullet gives back
+an EGL texture's memory.
+
+Rendering uses pybullet's EGL plugin in its projective-texture mode by default:
+uv = (P V x).xy / w with V = identity and a P that maps the texture's world
+square onto [0, 1]^2, so the whole baked map is one texture lookup and no
+shadow map is drawn. TinyRenderer (CPU) is the named fallback; it samples the
+quad's own uv, laid out to match.
 """
 
 from __future__ import annotations
 
+import itertools
 import logging
 import os
-import pkgutil
 import subprocess
 import sys
-import tempfile
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pybullet as p
-from pybullet_utils import bullet_client
 
 from driving.sim.camera import CameraParams, projection_matrix, view_matrix
-from driving.sim.textures import GroundTexture, bake_ground_texture
+from driving.sim.client import BodyGroup, SharedClient
+from driving.sim.textures import GroundTexture, bake_ground_texture, check_ground_texture
 from driving.world.map import Map
 
 log = logging.getLogger(__name__)
@@ -69,21 +72,6 @@ class RenderParams:
 
 
 _EGL_STATUS: dict[str, str] = {}
-
-
-@contextmanager
-def _quiet_stdout():
-    """The EGL plugin prints its device report from C; keep it out of our logs."""
-    sys.stdout.flush()
-    fd = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        os.dup2(fd, 1)
-        os.close(fd)
-        os.close(devnull)
 
 
 _PROBE = r"""
@@ -139,73 +127,72 @@ def resolve_backend(backend: str, fallback: str) -> str:
     raise RuntimeError(msg + " Or set render.backend=tiny, or render.fallback=tiny.")
 
 
-SLOT_SPACING = 50.0  # metres between scenes sharing the process client (far plane is 8 m)
+POOL_SCENES = 8
+"""Closed scenes kept for reuse by the next scene of the same map."""
+POOL_BYTES = 1 << 30
+"""Estimated bytes of closed scenes kept (their textures dominate)."""
+KEPT_BYTES_PER_TEXEL = 16
+"""What a built ground keeps per texel (measured ~15 with EGL, ~11 with TinyRenderer, 2.2 M texels)."""
+_ground_names = itertools.count()
 
 
 @dataclass
 class _Built:
     """Bodies of one built map in the shared client, reusable by a later Scene of the same map."""
 
-    slot: int
+    group: BodyGroup
     ground: GroundTexture
     ground_id: int
     object_ids: list[int]
     robot_id: int
+    generation: int
+    """The SharedClient generation the bodies live in."""
+
+    @property
+    def nbytes(self) -> int:
+        return self.ground.image.shape[0] * self.ground.image.shape[1] * KEPT_BYTES_PER_TEXEL
 
 
-class _SharedClient:
-    """The process's one pybullet client (with the EGL plugin when asked) and its built scenes.
+class _Parked:
+    """Closed scenes by map key, oldest first, bounded by POOL_SCENES and POOL_BYTES.
 
-    Bodies are never removed: pybullet reuses body ids after removeBody and the
-    EGL renderer then textures the wrong body. A closed Scene parks its bodies
-    here and the next Scene of the same map (same tiles, objects, texture
-    resolution) takes them back, so memory is bounded by the number of scenes
-    open at once.
+    When the bound is passed and no scene or ray world is open, the whole client
+    is recycled: pybullet frees EGL textures no other way (removeBody keeps them).
+    While something is open the scenes stay parked (freeing is impossible), and a
+    warning says so once if they pass POOL_BYTES.
     """
 
-    client = None
-    egl = False
-    pid = None
-    n_slots = 0
-    free: dict[tuple, list[_Built]] = {}
+    scenes: list[tuple[tuple, _Built]] = []
+    warned = False
 
     @classmethod
-    def get(cls, want_egl: bool):
-        if cls.client is None or cls.pid != os.getpid():
-            cls.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
-            cls.pid, cls.egl, cls.n_slots, cls.free = os.getpid(), False, 0, {}
-        if want_egl and not cls.egl:
-            with _quiet_stdout():
-                plugin = cls.client.loadPlugin(
-                    pkgutil.get_loader("eglRenderer").get_filename(), "_eglRendererPlugin")
-            if plugin < 0:
-                raise RuntimeError("pybullet EGL plugin failed to load in this process")
-            cls.egl = True
-        return cls.client
+    def _current(cls) -> None:
+        cls.scenes = [(k, b) for k, b in cls.scenes
+                      if b.generation == SharedClient.generation and SharedClient.pid == os.getpid()]
 
     @classmethod
     def take(cls, key: tuple) -> _Built | None:
-        pool = cls.free.get(key)
-        return pool.pop() if pool else None
-
-    _files = None
-
-    @classmethod
-    def files_dir(cls) -> str:
-        """A folder for generated meshes and textures, removed when the process exits."""
-        if cls._files is None:
-            cls._files = tempfile.TemporaryDirectory(prefix="duckdrive_scene_")
-        return cls._files.name
-
-    @classmethod
-    def new_slot(cls) -> int:
-        cls.n_slots += 1
-        return cls.n_slots - 1
+        cls._current()
+        for n, (k, built) in enumerate(cls.scenes):
+            if k == key:
+                del cls.scenes[n]
+                return built
+        return None
 
     @classmethod
     def give_back(cls, key: tuple, built: _Built) -> None:
-        if cls.pid == os.getpid():
-            cls.free.setdefault(key, []).append(built)
+        cls._current()
+        cls.scenes.append((key, built))
+        held = sum(b.nbytes for _, b in cls.scenes)
+        if len(cls.scenes) <= POOL_SCENES and held <= POOL_BYTES:
+            return
+        if SharedClient.recycle_if_idle():
+            cls.scenes = []
+        elif held > POOL_BYTES and not cls.warned:
+            cls.warned = True
+            log.warning("%d closed scenes (about %d MB) stay parked: pybullet cannot free an EGL "
+                        "texture while any scene of the process is open; they are freed when all "
+                        "envs of the process are closed.", len(cls.scenes), held >> 20)
 
 
 def _scene_key(m: Map, render: RenderParams, robot_height: float) -> tuple:
@@ -218,85 +205,108 @@ class Scene:
 
     def __init__(self, m: Map, render: RenderParams, camera: CameraParams, width: int,
                  height: int, robot_height: float = 0.12):
+        if isinstance(render.px_per_tile, bool) or not isinstance(render.px_per_tile, int) \
+                or render.px_per_tile < 1:
+            raise ValueError(f"render.px_per_tile: must be a positive integer, got {render.px_per_tile!r}")
         self.map, self.params, self.camera = m, render, camera
         self.width, self.height = width, height
         self.backend = resolve_backend(render.backend, render.fallback)
-        self.client = _SharedClient.get(self.backend == "egl")
+        self.client = SharedClient.get(self.backend == "egl")
         self._key = _scene_key(m, render, robot_height)
-        built = _SharedClient.take(self._key)
+        built = _Parked.take(self._key)
         if built is None:
-            self.slot = slot = _SharedClient.new_slot()
-            self.offset = slot * SLOT_SPACING  # along x
-            self.ground = bake_ground_texture(m, render.px_per_tile)
-            self._build_ground()
-            object_ids = [self._add_object(o) for o in m.objects]
-            robot_id = self._add_mesh("duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
-            built = _Built(slot, self.ground, self.ground_id, object_ids, robot_id)
+            built = self._build(robot_height)
+        else:
+            SharedClient.reuse(built.group, reach=camera.far)
         self._built = built
-        self.slot, self.ground, self.ground_id = built.slot, built.ground, built.ground_id
+        self.ground, self.ground_id = built.ground, built.ground_id
         self.object_ids, self.robot_id = built.object_ids, built.robot_id
-        self.offset = self.slot * SLOT_SPACING
         rw, rh = (camera.native_width, camera.native_height) if render.render_native else (width, height)
         self._render_size = (rw, rh)
         self._proj = projection_matrix(self.client, rw, rh, camera)
-        L, x0, y0 = self.ground.extent, self.ground.x0 + self.offset, self.ground.y0
+        # In the group's own frame: the texture square starts at (x0, y0) whatever the parking place.
+        L, x0, y0 = self.ground.extent, self.ground.x0, self.ground.y0
         self._ptex_view = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
         self._ptex_proj = [1 / L, 0, 0, 0, 0, -1 / L, 0, 0, 0, 0, 1, 0, -x0 / L, 1 + y0 / L, 0, 1]
         sky = render.sky_color
         self._sky = None if sky is None else np.array([int(255 * c) for c in sky], np.uint8)
 
-    def _build_ground(self) -> None:
+    @property
+    def offset(self) -> float:
+        """Where the scene's x = 0 stands in the shared client now (0 while staged)."""
+        return self._built.group.origin
+
+    def _build(self, robot_height: float) -> _Built:
+        m = self.map
+        check_ground_texture(m, self.params.px_per_tile)
+        ground = bake_ground_texture(m, self.params.px_per_tile)
+        group = SharedClient.new_group(ground.x0, ground.x0 + ground.extent, reach=self.camera.far)
+        ground_id = self._build_ground(group, ground)
+        object_ids = [self._add_object(group, o) for o in m.objects]
+        robot_id = self._add_mesh(group, "duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
+        return _Built(group, ground, ground_id, object_ids, robot_id, SharedClient.generation)
+
+    def _build_ground(self, group: BodyGroup, ground: GroundTexture) -> int:
         """One quad whose OBJ names its own texture (an MTL with map_Kd).
 
         Texturing through changeVisualShape(textureUniqueId=...) textured another
         scene's quad here once several scenes shared the client; a mesh that
-        carries its texture cannot be mixed up. Each slot gets its own files.
+        carries its texture cannot be mixed up. Every ground gets files of its
+        own name (pybullet may cache a texture by file name), deleted once loaded.
         """
         c = self.client
-        L = self.ground.extent
-        folder = Path(_SharedClient.files_dir())
-        stem = f"ground_{os.getpid()}_{self.slot}"
+        L = ground.extent
+        folder = Path(SharedClient.files_dir())
+        stem = f"ground_{os.getpid()}_{next(_ground_names)}"
         # pybullet samples texture row 0 at v = 0 (the quad's south edge) in
         # both backends, while GroundTexture keeps row 0 north: flip once here.
         cv2.imwrite(str(folder / f"{stem}.png"),
-                    cv2.cvtColor(np.ascontiguousarray(self.ground.image[::-1]), cv2.COLOR_RGB2BGR))
+                    cv2.cvtColor(np.ascontiguousarray(ground.image[::-1]), cv2.COLOR_RGB2BGR))
         (folder / f"{stem}.mtl").write_text(
             f"newmtl ground\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nmap_Kd {stem}.png\n")
         quad = (MESHES / "quad.obj").read_text()
         (folder / f"{stem}.obj").write_text(f"mtllib {stem}.mtl\nusemtl ground\n" + quad)
         vs = c.createVisualShape(p.GEOM_MESH, fileName=str(folder / f"{stem}.obj"), meshScale=[L, L, 1])
-        self.ground_id = c.createMultiBody(0, -1, vs, basePosition=[self.ground.x0 + self.offset,
-                                                                     self.ground.y0, 0])
+        body = c.createMultiBody(0, -1, vs, basePosition=[0, 0, -10])
+        for suffix in (".png", ".mtl", ".obj"):
+            (folder / f"{stem}{suffix}").unlink(missing_ok=True)
+        group.place(body, (ground.x0, ground.y0, 0.0))
+        return body
 
-    def _add_mesh(self, mesh: str, rgba, h: float, scale=None) -> int:
+    def _add_mesh(self, group: BodyGroup, mesh: str, rgba, h: float, scale=None) -> int:
         scale = scale or [h, h, h]
         vs = self.client.createVisualShape(p.GEOM_MESH, fileName=str(MESHES / mesh),
                                            meshScale=scale, rgbaColor=list(rgba))
-        return self.client.createMultiBody(0, -1, vs, basePosition=[self.offset, 0, -10])
+        body = self.client.createMultiBody(0, -1, vs, basePosition=[0, 0, -10])
+        group.place(body, (0.0, 0.0, -10.0))
+        return body
 
-    def _add_object(self, o) -> int:
+    def _add_object(self, group: BodyGroup, o) -> int:
         kind = o.base_kind
         if kind in OBJECT_LOOK:
             mesh, rgba = OBJECT_LOOK[kind]
-            body = self._add_mesh(mesh, rgba, o.height)
+            body = self._add_mesh(group, mesh, rgba, o.height)
         elif kind in ("floor_tag", "tag"):
-            body = self._add_mesh("block.obj", (0.1, 0.1, 0.1, 1.0), 0.002, [0.08, 0.08, 0.002])
-        else:
+            body = self._add_mesh(group, "block.obj", (0.1, 0.1, 0.1, 1.0), 0.002, [0.08, 0.08, 0.002])
+        else:  # blocks, and kinds the map loader let through as generic boxes
             fl, fw = o.footprint
-            body = self._add_mesh("block.obj", BLOCK_COLOURS.get(kind, (0.6, 0.6, 0.6, 1.0)),
+            body = self._add_mesh(group, "block.obj", BLOCK_COLOURS.get(kind, (0.6, 0.6, 0.6, 1.0)),
                                   o.height, [fl, fw, o.height])
-        self.move(body, o.x, o.y, o.heading)
+        q = self.client.getQuaternionFromEuler([0, 0, o.heading])
+        group.place(body, (o.x, o.y, 0.0), q)
         return body
 
     def move(self, body: int, x: float, y: float, heading: float, z: float = 0.0) -> None:
+        """Put one of this scene's bodies at a pose in the map's frame."""
         q = self.client.getQuaternionFromEuler([0, 0, heading])
-        self.client.resetBasePositionAndOrientation(body, [x + self.offset, y, z], q)
+        self._built.group.place(body, (x, y, z), q)
 
     def render_camera(self, x: float, y: float, heading: float) -> np.ndarray:
         """H x W x 3 uint8 RGB image from the robot's camera."""
         c = self.client
+        SharedClient.stage(self._built.group)  # the same pose, the same pixels, in any env
         rw, rh = self._render_size
-        view = view_matrix(c, x + self.offset, y, heading, self.camera)
+        view = view_matrix(c, x, y, heading, self.camera)
         common = dict(shadow=0, lightDirection=list(self.params.light_direction), lightDistance=1e5,
                       lightAmbientCoeff=self.params.ambient, lightDiffuseCoeff=self.params.diffuse,
                       lightSpecularCoeff=self.params.specular)
@@ -323,18 +333,18 @@ class Scene:
         raise TypeError("a Scene holds pybullet bodies and cannot be deep-copied; build a new env")
 
     def close(self) -> None:
-        """Park this scene's bodies for reuse; the shared client (and GL context) stays."""
+        """Park this scene's bodies for reuse; the shared client (and GL context) stays while in use."""
         built = getattr(self, "_built", None)
         if built is not None:
             self._built = None
-            if self.client is _SharedClient.client:
+            if built.generation == SharedClient.generation and SharedClient.pid == os.getpid():
                 try:
-                    self.move(built.robot_id, 0.0, 0.0, 0.0, z=-10.0)
+                    built.group.place(built.robot_id, (0.0, 0.0, -10.0))
                 except p.error:
-                    pass
-                _SharedClient.give_back(self._key, built)
+                    pass  # the client died under us: nothing to park
+                SharedClient.release(built.group)
+                _Parked.give_back(self._key, built)
         self.client = None
 
     def __del__(self):
         self.close()
-

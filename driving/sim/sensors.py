@@ -19,11 +19,11 @@ and the result clipped to [0, max_range].
 
 `RayWorld` holds the bodies the rays hit: boxes and cylinders with collision
 and visual shapes, in the process's one shared pybullet client (see
-driving/sim/scene.py) at one scene's x offset. Bodies are never removed (the
-shared client's rule): a world re-places a fixed pool of bodies with
-resetBasePositionAndOrientation, parks unused ones below the floor, and on
-close gives its bodies and its slot back to a process-wide pool for the next
-world.
+driving/sim/client.py) as one group of bodies, or as the companion of a camera
+scene's group (then they are staged with it and show in its camera). Bodies are
+never removed (the shared client's rule): a world re-places a fixed pool of
+bodies, parks unused ones below the floor, and on close gives its bodies back
+to a process-wide pool for the next world.
 """
 
 from __future__ import annotations
@@ -35,9 +35,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pybullet as p
 
-from driving.sim.scene import SLOT_SPACING, _SharedClient
+from driving.sim.client import DEFAULT_REACH, BodyGroup, SharedClient
 
 PARK_Z = -20.0  # parked bodies sit far below the ray plane
+FREE_X = -1.0e5  # free bodies wait here, out of every camera's and ray's reach
+RESERVE = (-10.0, 50.0)  # local x a ray world reserves before its solids say more
 EPUCK_WEBOTS_RAD = (1.27, 0.77, 0.0, 5.21, 4.21, math.pi, 2.37, 1.87)
 
 
@@ -141,8 +143,9 @@ class RangeSensor:
         hits = client.rayTestBatch(start.tolist(), end.tolist(), numThreads=1)
         frac = np.array([h[2] if h[0] >= 0 else 1.0 for h in hits], dtype=np.float64)
         ranges = frac.reshape(self.ray_angles.shape).min(axis=1) * self.spec.max_range
-        # Bullet works in float32: a scene 50 m or more from the origin moves hits by ~1e-5 m.
-        # Rounding to 0.1 mm makes readings (nearly always) independent of the scene's slot.
+        # Bullet works in float32: a world cast while parked (tens of metres out) moves hits
+        # by ~1e-5 m. Rounding to 0.1 mm makes such readings (nearly always) match a staged
+        # world's; RayWorld.cast stages first and matches exactly.
         return np.round(ranges, 4)
 
     def add_noise(self, ranges: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -194,33 +197,54 @@ COLOURS = {"wall": (0.75, 0.75, 0.78, 1.0), "box": (0.65, 0.42, 0.22, 1.0),
 
 
 class _Pool:
-    """Process-wide free bodies (by shape) and free slots, for reuse by the next RayWorld."""
+    """Process-wide free bodies (by shape), for reuse by the next RayWorld of the same client."""
 
-    pid: int | None = None
-    client = None
+    generation: int | None = None
     bodies: dict[tuple, list[int]] = {}
-    slots: list[int] = []
 
     @classmethod
-    def check(cls, client) -> None:
-        if cls.pid != os.getpid() or cls.client is not client:
-            cls.pid, cls.client, cls.bodies, cls.slots = os.getpid(), client, {}, []
+    def check(cls) -> None:
+        if cls.generation != SharedClient.generation or SharedClient.pid != os.getpid():
+            cls.generation, cls.bodies = SharedClient.generation, {}
 
 
 class RayWorld:
-    """Solids in the shared pybullet client at one x offset, placed and re-placed by pose."""
+    """Solids in the shared pybullet client, placed and re-placed by pose in the world's own frame.
+
+    `client`/`offset`: a camera scene's client and its `offset`; the world then
+    joins that scene's group (its solids show in the camera). Without them the
+    world is a group of its own.
+    """
 
     def __init__(self, client=None, offset: float | None = None, colour_by: str = "kind"):
-        self.client = client if client is not None else _SharedClient.get(want_egl=False)
-        _Pool.check(self.client)
-        self._own_slot: int | None = None
-        if offset is None:
-            self._own_slot = _Pool.slots.pop() if _Pool.slots else _SharedClient.new_slot()
-            offset = self._own_slot * SLOT_SPACING
-        self.offset = float(offset)
+        self.client = SharedClient.get()
+        if client is not None and client is not self.client:
+            raise ValueError("RayWorld: bodies live in the process's shared client (driving.sim.client)")
+        _Pool.check()
+        host = None if offset is None else SharedClient.group_at(float(offset))
+        if offset is not None and host is None:
+            raise ValueError(f"RayWorld: no scene stands at offset {offset}; pass a live scene's offset")
+        self.group: BodyGroup = SharedClient.new_group(*RESERVE, reach=DEFAULT_REACH)
+        if host is not None:
+            SharedClient.attach(self.group, host)
+        self._generation = SharedClient.generation
         self._bodies: dict[tuple, list[int]] = {}  # shape key -> bodies this world holds
         self._marker: int | None = None
         self.solids: tuple[Solid, ...] = ()
+
+    @property
+    def offset(self) -> float:
+        """Where the world's x = 0 stands in the client now (0 while staged): cast rays from there."""
+        return self.group.origin
+
+    def stage(self) -> None:
+        """Bring this world (and its scene) to the origin, so rays read the same in any env."""
+        SharedClient.stage(self.group)
+
+    def cast(self, sensor: RangeSensor, x: float, y: float, heading: float) -> np.ndarray:
+        """Noise-free readings of `sensor` at a pose, cast with the world staged."""
+        self.stage()
+        return sensor.cast(self.client, x, y, heading, self.offset)
 
     def _new_body(self, key: tuple, colour: tuple) -> int:
         c = self.client
@@ -233,7 +257,7 @@ class RayWorld:
             half = [length / 2, width / 2, height / 2]
             cs = c.createCollisionShape(p.GEOM_BOX, halfExtents=half)
             vs = c.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(colour))
-        return c.createMultiBody(0, cs, vs, basePosition=[0, 0, PARK_Z])
+        return c.createMultiBody(0, cs, vs, basePosition=[FREE_X, 0, PARK_Z])
 
     def _body(self, key: tuple, index: int, colour: tuple) -> int:
         held = self._bodies.setdefault(key, [])
@@ -246,6 +270,9 @@ class RayWorld:
                    colours: list[str] | None = None) -> None:
         """Place exactly these solids; bodies held beyond them are parked."""
         c = self.client
+        if solids:
+            reach = max(s.radius for s in solids)
+            self.group.grow(min(s.x for s in solids) - reach, max(s.x for s in solids) + reach)
         used: dict[tuple, int] = {}
         for k, s in enumerate(solids):
             key = s.shape_key
@@ -253,11 +280,10 @@ class RayWorld:
             used[key] = index + 1
             colour = COLOURS.get(colours[k] if colours else s.kind, COLOURS["box"])
             body = self._body(key, index, colour)
-            q = c.getQuaternionFromEuler([0, 0, s.heading])
-            c.resetBasePositionAndOrientation(body, [s.x + self.offset, s.y, s.height / 2], q)
+            self.group.place(body, (s.x, s.y, s.height / 2), c.getQuaternionFromEuler([0, 0, s.heading]))
         for key, held in self._bodies.items():
             for body in held[used.get(key, 0):]:
-                c.resetBasePositionAndOrientation(body, [0, 0, PARK_Z], [0, 0, 0, 1])
+                self.group.place(body, (0.0, 0.0, PARK_Z))
         self.solids = tuple(solids)
 
     def move_marker(self, x: float, y: float, radius: float = 0.1) -> None:
@@ -271,25 +297,24 @@ class RayWorld:
             else:
                 vs = c.createVisualShape(p.GEOM_CYLINDER, radius=radius, length=0.01,
                                          rgbaColor=list(COLOURS["marker"]))
-                self._marker = c.createMultiBody(0, -1, vs, basePosition=[0, 0, PARK_Z])
+                self._marker = c.createMultiBody(0, -1, vs, basePosition=[FREE_X, 0, PARK_Z])
             self._marker_key = key
-        c.resetBasePositionAndOrientation(self._marker, [x + self.offset, y, 0.006], [0, 0, 0, 1])
+        self.group.place(self._marker, (x, y, 0.006))
 
     def close(self) -> None:
-        """Park every body and give bodies and slot back to the process pool."""
+        """Give every body back to the process pool (out of sight and reach) and release the group."""
         if self.client is None:
             return
-        if self.client is _SharedClient.client and _Pool.client is self.client:
-            self.set_solids([])
-            for key, held in self._bodies.items():
-                _Pool.bodies.setdefault(key, []).extend(held)
+        if self.client is SharedClient.client and self._generation == SharedClient.generation:
+            held = [(key, b) for key, bodies in self._bodies.items() for b in bodies]
             if self._marker is not None:
-                self.client.resetBasePositionAndOrientation(self._marker, [0, 0, PARK_Z],
-                                                            [0, 0, 0, 1])
-                _Pool.bodies.setdefault(self._marker_key, []).append(self._marker)
-            if self._own_slot is not None:
-                _Pool.slots.append(self._own_slot)
-        self._bodies, self._marker, self._own_slot = {}, None, None
+                held.append((self._marker_key, self._marker))
+            for key, body in held:
+                self.group.forget(body)
+                self.client.resetBasePositionAndOrientation(body, [FREE_X, 0, PARK_Z], [0, 0, 0, 1])
+                _Pool.bodies.setdefault(key, []).append(body)
+            SharedClient.release(self.group)
+        self._bodies, self._marker = {}, None
         self.client = None
 
     def __del__(self):

@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 
 from driving.world.lanes import EDGE_NORMAL, INTERSECTIONS, OPENINGS
-from driving.world.map import Map, Tile
+from driving.world.map import Map, MapError, Tile
 
 # RGB colours.
 ASPHALT = (48, 48, 52)
@@ -33,6 +33,17 @@ YELLOW_WIDTH = 0.04
 DASH = 0.1
 STOP_WIDTH = 0.06
 STOP_DEPTH = 0.06
+
+GL_MAX_TEXTURE_SIZE = 16384
+"""Texels per side of the largest texture we bake: OpenGL 4.x's guaranteed minimum of
+GL_MAX_TEXTURE_SIZE and Mesa llvmpipe's actual limit (NVIDIA allows 32768). Past it the EGL
+renderer draws the ground black without an error. TinyRenderer has no such limit; the same
+bound holds for it so that both backends accept the same maps."""
+PEAK_BYTES_PER_TEXEL = 24
+"""Bytes per texel while a ground is baked and loaded: the RGB image, the noise, the PNG
+copies, pybullet's decoded and TinyRenderer copies and the GL texture with its mipmaps."""
+MARGIN_TILES = 2
+NOISE_ROWS = 1024  # rows of texture given their grain at a time (bounds the float32 copy)
 
 
 @dataclass(frozen=True)
@@ -140,7 +151,49 @@ def _paint_intersection(p: _Painter, kind: str) -> None:
             p.polyline(stub, WHITE, WHITE_WIDTH)
 
 
-def bake_ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = 2,
+def _available_memory() -> int | None:
+    """MemAvailable in bytes (Linux), or None where the kernel does not say."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
+def texture_side(m: Map, px_per_tile: int, margin_tiles: int = MARGIN_TILES) -> int:
+    """Texels per side of the map's square ground texture."""
+    return (max(m.width, m.height) + 2 * margin_tiles) * px_per_tile
+
+
+def check_ground_texture(m: Map, px_per_tile: int, margin_tiles: int = MARGIN_TILES,
+                         available: int | None = None) -> None:
+    """MapError, naming the map and the limit, when its ground texture cannot be drawn or held.
+
+    An error rather than a quietly lowered resolution: px_per_tile changes what the
+    camera sees, and train and eval must see the same thing; the message says which
+    render.px_per_tile fits.
+    """
+    side_tiles = max(m.width, m.height) + 2 * margin_tiles
+    size = side_tiles * px_per_tile
+    if size > GL_MAX_TEXTURE_SIZE:
+        raise MapError(
+            f"{m.path}: map {m.name!r} needs a {size} x {size} ground texture ({side_tiles} tiles "
+            f"with margins x render.px_per_tile={px_per_tile}), over the GL limit of "
+            f"{GL_MAX_TEXTURE_SIZE} texels; set render.px_per_tile <= {GL_MAX_TEXTURE_SIZE // side_tiles}")
+    need = size * size * PEAK_BYTES_PER_TEXEL
+    available = _available_memory() if available is None else available
+    if available is not None and need > available:
+        fits = int(px_per_tile * math.sqrt(available / need))
+        raise MapError(
+            f"{m.path}: map {m.name!r} needs about {need / 2**30:.1f} GiB to bake and load its "
+            f"{size} x {size} ground texture, and {available / 2**30:.1f} GiB are available; "
+            f"set render.px_per_tile <= {max(fits, 1)}")
+
+
+def bake_ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = MARGIN_TILES,
                         seed: int = 0) -> GroundTexture:
     """The map as one square RGB texture, with `margin_tiles` of floor around it."""
     side_tiles = max(m.width, m.height) + 2 * margin_tiles
@@ -166,7 +219,10 @@ def bake_ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = 2,
     rng = np.random.default_rng(seed)
     noise = rng.normal(0.0, 5.0, (size // 4, size // 4)).astype(np.float32)
     noise = cv2.resize(noise, (size, size), interpolation=cv2.INTER_LINEAR)
-    tex[:] = np.clip(tex.astype(np.float32) + noise[..., None], 0, 255).astype(np.uint8)
+    for r in range(0, size, NOISE_ROWS):  # in slabs: a whole float32 copy is 12 bytes a texel
+        slab = tex[r:r + NOISE_ROWS].astype(np.float32) + noise[r:r + NOISE_ROWS, :, None]
+        tex[r:r + NOISE_ROWS] = np.clip(slab, 0, 255).astype(np.uint8)
+    del noise
     for tile in m.drivable_tiles():
         p = _Painter(tex, gt, m, tile)
         if tile.kind in INTERSECTIONS:
