@@ -18,11 +18,12 @@ orientation (see map.py for the world frame).
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
-from driving.world.map import Map, Tile
+from driving.world.map import DRIVABLE_KINDS, Map, MapError, Tile
 
 LANE_OFFSET = 0.2  # tile units from the road centre line to a lane centre
 RIGHT_ROAD_EDGE = 0.3  # tile units from the right-lane centre to the road's right edge
@@ -116,6 +117,10 @@ class LaneGeometry:
     """Precomputed lane polylines for a whole map; lane_pose is a few numpy ops."""
 
     def __init__(self, map_: Map, samples: int = SAMPLES):
+        if not map_.drivable_tiles():
+            kinds = sorted({t.kind for row in map_.tiles for t in row})
+            raise MapError(f"{map_.path}: no drivable tile (only {', '.join(kinds)}); lanes need "
+                           f"at least one of {', '.join(DRIVABLE_KINDS)}")
         self.map = map_
         self.lane_width = 2 * LANE_OFFSET * map_.tile_size
         ts = np.linspace(0.0, 1.0, samples)
@@ -200,9 +205,12 @@ _GEOMETRY_CACHE: dict[int, LaneGeometry] = {}
 
 
 def geometry(map_: Map) -> LaneGeometry:
+    """The map's lane geometry, built once per Map object; MapError for a map without road."""
     g = _GEOMETRY_CACHE.get(id(map_))
     if g is None or g.map is not map_:
         g = _GEOMETRY_CACHE[id(map_)] = LaneGeometry(map_)
+        # Forget it with the map: a process that loads map after map must not keep them all.
+        weakref.finalize(map_, _GEOMETRY_CACHE.pop, id(map_), None)
     return g
 
 

@@ -12,11 +12,20 @@ x in [i, i + 1] * tile_size and y in [H - 1 - j, H - j] * tile_size.
 A tile's orientation (N, E, S, W) is the direction the robot is expected to
 drive when it enters the tile on its right lane (gym-duckietown's maps say so in
 their header comment).
+
+Validation: every number is checked to be a finite number in range, and every
+error is a MapError naming the file and the row/column, object or field. Three
+things community maps do, which gym-duckietown accepts, load with one MapWarning
+each unless `strict=True` (then they are MapErrors): a decorative object (a
+floor tag) off the map is skipped; an object of an unknown kind is kept as a
+generic box that collides only where it reaches a drivable tile; a start_tile
+off the map or off the road is ignored (starts are drawn at random).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,7 +38,7 @@ ORIENTATIONS = ("N", "E", "S", "W")
 # Counter-clockwise rotation of a tile's canonical ("N") geometry.
 ORIENTATION_ANGLE = {"N": 0.0, "W": math.pi / 2, "S": math.pi, "E": -math.pi / 2}
 
-# Object kinds we know; anything else is an error naming the object.
+# Object kinds we know; others load as generic boxes with a warning (strict: an error).
 OBJECT_KINDS = (
     "duckie", "cone", "barrier", "duckiebot", "bus", "truck", "house", "tree", "building",
     "trafficlight", "floor_tag", "tag", "wall",
@@ -54,10 +63,23 @@ DEFAULT_HEIGHT = {"duckie": 0.06, "cone": 0.08, "barrier": 0.08, "duckiebot": 0.
 # Mesh base heights, so that `scale` (gym-duckietown's alternative to height)
 # gives a height: height = scale * MESH_HEIGHT.
 MESH_HEIGHT = 0.12
+DECORATIVE_KINDS = ("floor_tag", "tag")  # no collision meaning: skipped when off the map
+
+# Sanity bounds. Real maps use tile_size 0.585 and are a few dozen tiles across;
+# the bounds stop typos (1e9 m tiles) and keep parsing within memory (a Tile per cell).
+TILE_SIZE_RANGE = (0.05, 10.0)
+MAX_TILES_PER_SIDE = 1000
+MAX_TILES = 250_000
+MAX_OBJECTS = 100_000
+MAX_OBJECT_HEIGHT = 50.0
 
 
 class MapError(ValueError):
     """A map file that cannot be loaded; the message names the file and the field."""
+
+
+class MapWarning(UserWarning):
+    """Something in a map that gym-duckietown accepts and we load with a change (strict: an error)."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +108,8 @@ class MapObject:
     height: float
     optional: bool = False
     static: bool = True
+    solid: bool = True
+    """False for a generic box of unknown kind that reaches no drivable tile: drawn, never hit."""
 
     @property
     def base_kind(self) -> str:
@@ -99,7 +123,14 @@ class MapObject:
 
     @property
     def collidable(self) -> bool:
-        return self.base_kind not in ("floor_tag", "tag") and self.height > 0
+        return self.solid and self.base_kind not in DECORATIVE_KINDS and self.height > 0
+
+    def corners(self) -> list[tuple[float, float]]:
+        """The footprint's four corners (world metres)."""
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        hl, hw = self.footprint[0] / 2, self.footprint[1] / 2
+        return [(self.x + dx * c - dy * s, self.y + dx * s + dy * c)
+                for dx, dy in ((hl, hw), (hl, -hw), (-hl, -hw), (-hl, hw))]
 
 
 @dataclass
@@ -144,6 +175,56 @@ class Map:
     def drivable_tiles(self) -> list[Tile]:
         return [t for row in self.tiles for t in row if t.drivable]
 
+    def reaches_drivable(self, o: MapObject) -> bool:
+        """True when the object's footprint (corners, edge midpoints, centre) touches a drivable tile."""
+        box = o.corners()
+        pts = box + [((a[0] + b[0]) / 2, (a[1] + b[1]) / 2) for a, b in zip(box, box[1:] + box[:1], strict=True)]
+        pts.append((o.x, o.y))
+        for x, y in pts:
+            key = self.tile_at(x, y)
+            if key is not None and self.tiles[key[1]][key[0]].drivable:
+                return True
+        return False
+
+
+def _number(value: Any, where: str, lo: float = -math.inf, hi: float = math.inf) -> float:
+    """A finite number in [lo, hi], or a MapError naming `where` (the file and the field)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise MapError(f"{where} must be a number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise MapError(f"{where} must be finite, got {value!r}")
+    if not lo <= x <= hi:
+        raise MapError(f"{where} must be in [{lo:g}, {hi:g}], got {value!r}")
+    return x
+
+
+def _index_pair(value: Any, where: str) -> tuple[int, int]:
+    """[i, j] of integers (a tile index), or a MapError."""
+    if not (isinstance(value, (list, tuple)) and len(value) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        raise MapError(f"{where} must be [i, j] of integers, got {value!r}")
+    return int(value[0]), int(value[1])
+
+
+def _xy(value: Any, where: str, lengths: tuple[int, ...] = (2,)) -> list[float]:
+    if not (isinstance(value, (list, tuple)) and len(value) in lengths):
+        raise MapError(f"{where} must be [x, y], got {value!r}")
+    return [_number(v, f"{where}[{k}]") for k, v in enumerate(value)]
+
+
+def _flag(desc: dict, key: str, default: bool, where: str) -> bool:
+    value = desc.get(key, default)
+    if not isinstance(value, bool):
+        raise MapError(f"{where}: '{key}' must be true or false, got {value!r}")
+    return value
+
+
+def _warn_or_raise(strict: bool, message: str) -> None:
+    if strict:
+        raise MapError(message + " (strict)")
+    warnings.warn(message, MapWarning, stacklevel=4)
+
 
 def _parse_tile(text: Any, where: str) -> tuple[str, str]:
     if not isinstance(text, str):
@@ -167,133 +248,177 @@ def _se2(node: Any, where: str) -> tuple[float, float, float]:
         node = node["~SE2Transform"]
     if not isinstance(node, dict):
         raise MapError(f"{where}: expected an SE2Transform mapping, got {node!r}")
-    p = node.get("p", [0.0, 0.0])
-    if not (isinstance(p, (list, tuple)) and len(p) == 2):
-        raise MapError(f"{where}: 'p' must be [x, y], got {p!r}")
-    theta = math.radians(float(node.get("theta_deg", 0.0)))
+    x, y = _xy(node.get("p", [0.0, 0.0]), f"{where}.p")
+    theta = math.radians(_number(node.get("theta_deg", 0.0), f"{where}.theta_deg"))
     if "theta" in node:
-        theta = float(node["theta"])
-    return float(p[0]), float(p[1]), theta
+        theta = _number(node["theta"], f"{where}.theta")
+    return x, y, theta
 
 
-def _object_pose(desc: dict, w: int, h: int, ts: float, where: str) -> tuple[float, float, float]:
+def _object_pose(desc: dict, h: int, ts: float, where: str) -> tuple[float, float, float]:
     """World (x, y, heading) from any of the four pose forms real maps use."""
-    rotate = math.radians(float(desc.get("rotate", 0.0)))
+    rotate = math.radians(_number(desc.get("rotate", 0.0), f"{where}: 'rotate'"))
     if "pos" in desc:
-        pos = desc["pos"]
-        if not (isinstance(pos, (list, tuple)) and len(pos) in (2, 3)):
-            raise MapError(f"{where}: 'pos' must be [x, y] in tile units, got {pos!r}")
+        pos = _xy(desc["pos"], f"{where}: 'pos' (tile units)", (2, 3))
         # pos counts rows downward like `tiles`; y (world) grows upward.
-        return float(pos[0]) * ts, (h - float(pos[1])) * ts, rotate
+        return pos[0] * ts, (h - pos[1]) * ts, rotate
     if "pose" in desc:
-        x, y, th = _se2(desc["pose"], where + ".pose")
-        return x, y, th
+        return _se2(desc["pose"], where + ".pose")
     if "place" in desc:
         place = desc["place"]
-        tile = place.get("tile") if isinstance(place, dict) else None
-        if not (isinstance(tile, (list, tuple)) and len(tile) == 2):
-            raise MapError(f"{where}: 'place.tile' must be [i, j], got {tile!r}")
+        if not isinstance(place, dict):
+            raise MapError(f"{where}: 'place' must be a mapping with tile and relative, got {place!r}")
+        i, j = _index_pair(place.get("tile"), f"{where}: 'place.tile'")
         dx, dy, th = _se2(place.get("relative", {}), where + ".place.relative")
         # duckietown-world counts tile rows upward from the bottom row.
-        cx, cy = (tile[0] + 0.5) * ts, (tile[1] + 0.5) * ts
-        return cx + dx, cy + dy, th
+        return (i + 0.5) * ts + dx, (j + 0.5) * ts + dy, th
     if "attach" in desc:
         att = desc["attach"]
-        tile = att.get("tile") if isinstance(att, dict) else None
         slot = att.get("slot") if isinstance(att, dict) else None
-        if not (isinstance(tile, (list, tuple)) and len(tile) == 2) or slot not in SLOT_OFFSETS:
+        if not isinstance(att, dict) or isinstance(slot, bool) or not isinstance(slot, int) \
+                or slot not in SLOT_OFFSETS:
             raise MapError(f"{where}: 'attach' needs tile: [i, j] and slot 0..7, got {att!r}")
-        ox, oy = SLOT_OFFSETS[int(slot)]
+        i, j = _index_pair(att.get("tile"), f"{where}: 'attach.tile'")
+        ox, oy = SLOT_OFFSETS[slot]
         # As duckietown-world: (tile index + slot offset) * tile_size, in its
         # upward-row frame (the sign stands near a tile corner).
-        return (tile[0] + ox) * ts, (tile[1] + oy) * ts, rotate
+        return (i + ox) * ts, (j + oy) * ts, rotate
     raise MapError(f"{where}: no pose (give one of pos, pose, place, attach)")
 
 
-def parse_map(data: Any, path: str = "<memory>", name: str | None = None) -> Map:
-    """Validate a loaded YAML document and build a Map."""
+def _parse_tiles(rows: Any, path: str) -> list[list[Tile]]:
+    if not isinstance(rows, list) or not rows:
+        raise MapError(f"{path}: 'tiles' must be a non-empty list of rows")
+    if len(rows) > MAX_TILES_PER_SIDE:
+        raise MapError(f"{path}: 'tiles' has {len(rows)} rows, more than {MAX_TILES_PER_SIDE}")
+    width = None
+    tiles: list[list[Tile]] = []
+    for j, row in enumerate(rows):
+        if not isinstance(row, list) or not row:
+            raise MapError(f"{path}: tiles row {j} must be a non-empty list, got {row!r}")
+        if width is None:
+            width = len(row)
+            if width > MAX_TILES_PER_SIDE or width * len(rows) > MAX_TILES:
+                raise MapError(f"{path}: {width} x {len(rows)} tiles is too large (at most "
+                               f"{MAX_TILES_PER_SIDE} a side and {MAX_TILES} in all)")
+        elif len(row) != width:
+            raise MapError(f"{path}: tiles row {j} has {len(row)} tiles, row 0 has {width} (ragged rows)")
+        tiles.append([Tile(i, j, *_parse_tile(text, f"{path}: tiles row {j}, column {i}"))
+                      for i, text in enumerate(row)])
+    return tiles
+
+
+def _object_items(node: Any, path: str) -> list[tuple[str, Any]]:
+    if node is None:
+        return []
+    if isinstance(node, dict):
+        items = [(str(k), v) for k, v in node.items()]
+    elif isinstance(node, list):
+        items = [(f"object{k}", v) for k, v in enumerate(node)]
+    else:
+        raise MapError(f"{path}: 'objects' must be a list or a mapping, got {type(node).__name__}")
+    if len(items) > MAX_OBJECTS:
+        raise MapError(f"{path}: {len(items)} objects, more than {MAX_OBJECTS}")
+    return items
+
+
+def _parse_object(oname: str, desc: Any, m: Map, strict: bool, unknown_seen: set
+                  ) -> MapObject | None:
+    """One object, or None for a decorative one off the map (skipped with a warning)."""
+    path, ts, (w, h) = m.path, m.tile_size, (m.width, m.height)
+    where = f"{path}: object {oname!r}"
+    if not isinstance(desc, dict):
+        raise MapError(f"{where}: must be a mapping, got {desc!r}")
+    kind = desc.get("kind")
+    if not isinstance(kind, str) or not kind:
+        raise MapError(f"{where}: 'kind' must be a name like 'duckie', got {kind!r}")
+    known = kind in OBJECT_KINDS or kind.startswith("sign")
+    x, y, heading = _object_pose(desc, h, ts, where)
+    if not (-0.5 * ts <= x <= (w + 0.5) * ts and -0.5 * ts <= y <= (h + 0.5) * ts):
+        message = (f"{where}: position ({x:.2f}, {y:.2f}) m is off the map "
+                   f"({w * ts:.2f} x {h * ts:.2f} m)")
+        if kind not in DECORATIVE_KINDS:
+            raise MapError(message)
+        _warn_or_raise(strict, message + "; skipped (decorative)")
+        return None
+    if "height" in desc and "scale" in desc:
+        raise MapError(f"{where}: give 'height' or 'scale', not both")
+    base = "sign" if kind.startswith("sign") else kind
+    if "height" in desc:
+        height = _number(desc["height"], f"{where}: 'height' (metres)", 0.0, MAX_OBJECT_HEIGHT)
+    elif "scale" in desc:
+        height = _number(desc["scale"], f"{where}: 'scale'", 0.0, MAX_OBJECT_HEIGHT / MESH_HEIGHT) * MESH_HEIGHT
+    else:
+        height = DEFAULT_HEIGHT.get(base, 0.1)
+    o = MapObject(oname, kind, x, y, heading, height, _flag(desc, "optional", False, where),
+                  _flag(desc, "static", True, where))
+    if not known:
+        if kind not in unknown_seen:
+            unknown_seen.add(kind)
+            _warn_or_raise(strict, f"{where}: unknown kind {kind!r}; drawn as a generic box, "
+                                   "colliding only where it reaches a drivable tile")
+        o = MapObject(oname, kind, x, y, heading, height, o.optional, o.static,
+                      solid=m.reaches_drivable(o))
+    return o
+
+
+def _parse_start_tile(data: dict, m: Map, strict: bool) -> tuple[int, int] | None:
+    if "start_tile" not in data:
+        return None
+    i, j = _index_pair(data["start_tile"], f"{m.path}: 'start_tile'")
+    tile = m.tile(i, j)
+    if tile is None or not tile.drivable:
+        why = "off the map" if tile is None else f"on a {tile.kind} tile, not a drivable one"
+        _warn_or_raise(strict, f"{m.path}: 'start_tile' [{i}, {j}] is {why} "
+                               f"({m.width} x {m.height} tiles); ignored, starts are drawn at random")
+        return None
+    return i, j
+
+
+def _parse_start_pose(data: dict, m: Map) -> tuple[float, float, float] | None:
+    """gym-duckietown's [[x, y, z], angle] (x, z metres, z counting rows downward; radians)
+    or [x, y, heading_deg] in world metres; on the map and on the road."""
+    if "start_pose" not in data:
+        return None
+    sp, where = data["start_pose"], f"{m.path}: 'start_pose'"
+    form = "must be [[x, y, z], angle] or [x, y, heading_deg]"
+    if not isinstance(sp, (list, tuple)) or len(sp) not in (2, 3):
+        raise MapError(f"{where} {form}, got {sp!r}")
+    if len(sp) == 2:
+        if not isinstance(sp[0], (list, tuple)) or len(sp[0]) not in (2, 3):
+            raise MapError(f"{where} {form}, got {sp!r}")
+        xz = [_number(v, f"{where}[0][{k}]") for k, v in enumerate(sp[0])]
+        x, y, heading = xz[0], m.height * m.tile_size - xz[-1], _number(sp[1], f"{where}[1]")
+    else:
+        x, y = (_number(v, f"{where}[{k}]") for k, v in enumerate(sp[:2]))
+        heading = math.radians(_number(sp[2], f"{where}[2]"))
+    if m.tile_at(x, y) is None:
+        raise MapError(f"{where} ({x:.2f}, {y:.2f}) m is off the map "
+                       f"({m.extent[0]:.2f} x {m.extent[1]:.2f} m)")
+    from driving.world.lanes import geometry  # lanes builds on this module
+
+    if not m.drivable_tiles() or not geometry(m).on_road((x, y)):
+        raise MapError(f"{where} ({x:.2f}, {y:.2f}) m is off the road (tile {m.tile_at(x, y)}); "
+                       "every episode would end at its first step")
+    return x, y, heading
+
+
+def parse_map(data: Any, path: str = "<memory>", name: str | None = None, strict: bool = False) -> Map:
+    """Validate a loaded YAML document and build a Map (strict: see the module docstring)."""
     if not isinstance(data, dict):
         raise MapError(f"{path}: the map must be a YAML mapping with 'tiles', got {type(data).__name__}")
     if "tile_size" not in data:
         raise MapError(f"{path}: missing 'tile_size' (metres; 0.585 in most Duckietown maps)")
-    try:
-        ts = float(data["tile_size"])
-    except (TypeError, ValueError):
-        raise MapError(f"{path}: 'tile_size' must be a number, got {data['tile_size']!r}") from None
-    if not ts > 0:
-        raise MapError(f"{path}: 'tile_size' must be positive, got {ts}")
-    rows = data.get("tiles")
-    if not isinstance(rows, list) or not rows:
-        raise MapError(f"{path}: 'tiles' must be a non-empty list of rows")
-    width = None
-    tiles: list[list[Tile]] = []
-    for j, row in enumerate(rows):
-        if not isinstance(row, list):
-            raise MapError(f"{path}: tiles row {j} must be a list, got {row!r}")
-        if width is None:
-            width = len(row)
-        elif len(row) != width:
-            raise MapError(f"{path}: tiles row {j} has {len(row)} tiles, row 0 has {width} (ragged rows)")
-        out = []
-        for i, text in enumerate(row):
-            kind, orient = _parse_tile(text, f"{path}: tiles row {j}, column {i}")
-            out.append(Tile(i, j, kind, orient))
-        tiles.append(out)
-    assert width is not None
-    h = len(tiles)
-    objects_node = data.get("objects") or []
-    if isinstance(objects_node, dict):
-        items = list(objects_node.items())
-    elif isinstance(objects_node, list):
-        items = [(f"object{k}", v) for k, v in enumerate(objects_node)]
-    else:
-        raise MapError(f"{path}: 'objects' must be a list or a mapping")
-    objects = []
-    for oname, desc in items:
-        where = f"{path}: object {oname!r}"
-        if not isinstance(desc, dict):
-            raise MapError(f"{where}: must be a mapping, got {desc!r}")
-        kind = desc.get("kind")
-        if not isinstance(kind, str) or not (kind in OBJECT_KINDS or kind.startswith("sign")):
-            raise MapError(f"{where}: unknown kind {kind!r}")
-        x, y, heading = _object_pose(desc, width, h, ts, where)
-        if not (-0.5 * ts <= x <= (width + 0.5) * ts and -0.5 * ts <= y <= (h + 0.5) * ts):
-            raise MapError(f"{where}: position ({x:.2f}, {y:.2f}) m is off the map "
-                           f"({width * ts:.2f} x {h * ts:.2f} m)")
-        if "height" in desc and "scale" in desc:
-            raise MapError(f"{where}: give 'height' or 'scale', not both")
-        base = "sign" if kind.startswith("sign") else kind
-        if "height" in desc:
-            height = float(desc["height"])
-        elif "scale" in desc:
-            height = float(desc["scale"]) * MESH_HEIGHT
-        else:
-            height = DEFAULT_HEIGHT.get(base, 0.1)
-        objects.append(MapObject(str(oname), kind, x, y, heading, height,
-                                 bool(desc.get("optional", False)), bool(desc.get("static", True))))
-    start_tile = None
-    if "start_tile" in data:
-        st = data["start_tile"]
-        if not (isinstance(st, (list, tuple)) and len(st) == 2
-                and 0 <= st[0] < width and 0 <= st[1] < h):
-            raise MapError(f"{path}: 'start_tile' must be [i, j] on the map, got {st!r}")
-        if not tiles[st[1]][st[0]].drivable:
-            raise MapError(f"{path}: 'start_tile' {list(st)} is not a drivable tile")
-        start_tile = (int(st[0]), int(st[1]))
-    start_pose = None
-    if "start_pose" in data:
-        sp = data["start_pose"]
-        # gym-duckietown: [[x, y, z], angle] with x, z in metres (z counting
-        # rows downward); also accept [x, y, heading_deg] in world metres.
-        try:
-            if isinstance(sp[0], (list, tuple)):
-                sx, sz = float(sp[0][0]), float(sp[0][2] if len(sp[0]) == 3 else sp[0][1])
-                start_pose = (sx, h * ts - sz, float(sp[1]))
-            else:
-                start_pose = (float(sp[0]), float(sp[1]), math.radians(float(sp[2])))
-        except (TypeError, ValueError, IndexError):
-            raise MapError(f"{path}: 'start_pose' must be [[x, y, z], angle] or [x, y, heading_deg]") from None
-    return Map(name or Path(path).stem, ts, tiles, objects, start_tile, start_pose, path)
+    ts = _number(data["tile_size"], f"{path}: 'tile_size' (metres)", *TILE_SIZE_RANGE)
+    m = Map(name or Path(path).stem, ts, _parse_tiles(data.get("tiles"), path), path=path)
+    unknown_seen: set[str] = set()
+    for oname, desc in _object_items(data.get("objects"), path):
+        o = _parse_object(oname, desc, m, strict, unknown_seen)
+        if o is not None:
+            m.objects.append(o)
+    m.start_tile = _parse_start_tile(data, m, strict)
+    m.start_pose = _parse_start_pose(data, m)
+    return m
 
 
 MAPS_DIR = Path(__file__).parent / "maps"
@@ -311,14 +436,20 @@ def map_path(name_or_path: str | Path) -> Path:
     raise MapError(f"map {str(name_or_path)!r}: no such file and no shipped map of that name (shipped: {known})")
 
 
-def load_map(name_or_path: str | Path) -> Map:
-    """Load a map by shipped name or path; errors name the file and the field."""
+def load_map(name_or_path: str | Path, strict: bool = False) -> Map:
+    """Load a map by shipped name or path; errors name the file and the field.
+
+    strict: raise on what community maps do and gym-duckietown accepts (see the
+    module docstring) instead of loading it with a MapWarning.
+    """
     path = map_path(name_or_path)
     try:
         data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
+    except (yaml.YAMLError, UnicodeDecodeError) as e:
         raise MapError(f"{path}: not valid YAML: {e}") from None
-    return parse_map(data, str(path), path.stem)
+    except OSError as e:
+        raise MapError(f"{path}: cannot read: {e}") from None
+    return parse_map(data, str(path), path.stem, strict=strict)
 
 
 def available_maps() -> list[str]:
