@@ -7,7 +7,7 @@ envs -> rewards).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 
 @dataclass(frozen=True)
@@ -71,8 +71,6 @@ class StepState:
     """Maximum range of the range sensors, metres."""
     max_steps: int = 500
     """Episode step limit."""
-    extras: dict = field(default_factory=dict)
-    """Anything env-specific that is not part of the contract."""
 
     def as_dict(self) -> dict:
         return asdict(self)

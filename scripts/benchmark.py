@@ -3,6 +3,7 @@
     python scripts/benchmark.py env          # env steps/s per backend, size, processes
     python scripts/benchmark.py agent        # TD3 updates/s, replay bytes/transition
     python scripts/benchmark.py autoencoder  # pretraining images/s, encode frames/s
+    python scripts/benchmark.py train [autoencoder=AE.pt]  # whole-loop steps/s, sequential vs overlapped
     python scripts/benchmark.py env out=docs/benchmarks/env.json
 
 Every figure carries the /proc/loadavg read beside it: this machine is shared.
@@ -18,6 +19,7 @@ SUITES = {
     "env": "driving.analysis.bench_env",
     "agent": "driving.analysis.bench_agent",
     "autoencoder": "driving.analysis.bench_autoencoder",
+    "train": "driving.analysis.bench_train",
 }
 
 

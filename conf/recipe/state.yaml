@@ -29,6 +29,7 @@ eval:
   episodes: 10
   final_episodes: 20
   seed: 1000000          # every seed and every row meets the same start poses
+  max_episode_steps: 1000  # 33 s: room for a lap of large_loop (about 14.2 m) from any start
   video: false
 checkpoint:
   every: 5000

@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import cv2
@@ -48,8 +47,16 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from driving.envs.arena import (
+    ObstacleParams,
+    floor_map,
+    place_obstacles,
+    sample_goal,
+    sample_start,
+    wall_solids,
+)
 from driving.envs.params import checked_action, params_from
-from driving.sim.collision import boxes_overlap
+from driving.sim.collision import footprint_hits
 from driving.sim.robot import (
     RobotParams,
     RobotState,
@@ -58,69 +65,17 @@ from driving.sim.robot import (
     wheel_velocities,
 )
 from driving.sim.sensors import RangeSensor, RayWorld, Solid, make_sensor_spec
-from driving.world.map import Map, load_map, parse_map
+from driving.sim.topdown import TopDown
+from driving.world.map import Map, load_map
 from rewards.registry import make_reward
 from rewards.state import StepState
 
 ACTION_MODES = ("velocity", "gas_turning")
-TILE_SIZE = 0.585
-
-
-@dataclass(frozen=True)
-class ObstacleParams:
-    boxes: int = 3
-    """Box obstacles."""
-    cylinders: int = 3
-    """Cylinder obstacles."""
-    box_size: tuple[float, float] = (0.3, 0.3)
-    """Box length and width, metres."""
-    cylinder_diameter: float = 0.25
-    """Metres."""
-    height: float = 0.25
-    """Metres (above the sensors' ray plane)."""
-    gap: float = 0.4
-    """Least free space between the bounding circles of two obstacles, metres."""
-    margin: float = 0.25
-    """Least free space between an obstacle's bounding circle and the walls, metres."""
-    randomize: bool = True
-    """Re-place the obstacles every episode (seed 000); false: one layout from layout_seed (seed 001)."""
-    layout_seed: int = 0
-    """Seed of the fixed layout."""
-
-
-def floor_map(width_m: float, height_m: float) -> Map:
-    """A floor-only map of whole tiles covering at least width_m x height_m."""
-    w, h = max(1, math.ceil(width_m / TILE_SIZE - 1e-9)), max(1, math.ceil(height_m / TILE_SIZE - 1e-9))
-    return parse_map({"tile_size": TILE_SIZE, "tiles": [["floor"] * w for _ in range(h)]},
-                     name=f"arena_{w}x{h}")
+SOLID_COLOURS = {"wall": (90, 90, 95), "box": (165, 105, 55), "cylinder": (50, 115, 205)}
 
 
 def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
-
-
-def point_clearance(x: float, y: float, solids: tuple[Solid, ...]) -> float:
-    """Distance from a point to the nearest solid's surface (negative inside), metres."""
-    best = math.inf
-    for s in solids:
-        dx, dy = x - s.x, y - s.y
-        if s.kind == "cylinder":
-            d = math.hypot(dx, dy) - s.length / 2
-        else:
-            c, sn = math.cos(s.heading), math.sin(s.heading)
-            lx, ly = abs(c * dx + sn * dy) - s.length / 2, abs(-sn * dx + c * dy) - s.width / 2
-            d = math.hypot(max(lx, 0.0), max(ly, 0.0)) + min(max(lx, ly), 0.0)
-        best = min(best, d)
-    return best
-
-
-def _box_circle_overlap(box: np.ndarray, cx: float, cy: float, r: float) -> bool:
-    centre = box.mean(axis=0)
-    ex, ey = box[0] - box[3], box[0] - box[1]  # along the heading, across it
-    lx, ly = np.linalg.norm(ex), np.linalg.norm(ey)
-    d = np.array([cx, cy]) - centre
-    u, v = abs(d @ ex / lx) - lx / 2, abs(d @ ey / ly) - ly / 2
-    return math.hypot(max(u, 0.0), max(v, 0.0)) + min(max(u, v), 0.0) < r
 
 
 class GoalNavigationEnv(gym.Env):
@@ -194,12 +149,7 @@ class GoalNavigationEnv(gym.Env):
         self.reward = make_reward(reward, reward_kwargs, default="goal")
 
         w, h = self.extent
-        t, wh = float(wall_thickness), float(wall_height)
-        self.wall_solids: tuple[Solid, ...] = () if not walls else (
-            Solid("box", w / 2, -t / 2, 0.0, w + 2 * t, t, wh),
-            Solid("box", w / 2, h + t / 2, 0.0, w + 2 * t, t, wh),
-            Solid("box", -t / 2, h / 2, 0.0, t, h, wh),
-            Solid("box", w + t / 2, h / 2, 0.0, t, h, wh))
+        self.wall_solids = wall_solids(self.extent, wall_thickness, wall_height) if walls else ()
         self.map_solids = tuple(Solid("box", o.x, o.y, o.heading, *o.footprint, max(o.height, 0.1))
                                 for o in self.map.objects if o.collidable and o.static)
         self.diagonal = math.hypot(w, h)
@@ -269,58 +219,12 @@ class GoalNavigationEnv(gym.Env):
     def _place_obstacles(self, rng: np.random.Generator, start=None, goal=None
                          ) -> tuple[Solid, ...]:
         """Obstacles apart from each other, the walls, the map's objects and a fixed start / goal."""
-        op = self.obstacle_params
-        w, h = self.extent
-        placed: list[Solid] = []
         keep_out = [(s.x, s.y, s.radius) for s in self.map_solids]
         if start is not None:
             keep_out.append((start[0], start[1], self.start_clearance))
         if goal is not None:
             keep_out.append((goal[0], goal[1], self.goal_clearance))
-        kinds = ["box"] * op.boxes + ["cylinder"] * op.cylinders
-        for kind in kinds:
-            size = op.box_size if kind == "box" else (op.cylinder_diameter,) * 2
-            proto = Solid(kind, 0.0, 0.0, 0.0, float(size[0]), float(size[1]), op.height)
-            r = proto.radius
-            lo_x, hi_x, lo_y, hi_y = op.margin + r, w - op.margin - r, op.margin + r, h - op.margin - r
-            if lo_x > hi_x or lo_y > hi_y:
-                raise ValueError(f"env.obstacles: a {kind} of radius {r:.2f} m with margin "
-                                 f"{op.margin} m does not fit a {w:.2f} x {h:.2f} m arena")
-            for _ in range(200):
-                x, y = rng.uniform(lo_x, hi_x), rng.uniform(lo_y, hi_y)
-                heading = rng.uniform(-math.pi, math.pi) if kind == "box" else 0.0
-                if all(math.hypot(x - s.x, y - s.y) > r + s.radius + op.gap for s in placed) and \
-                        all(math.hypot(x - kx, y - ky) > r + kr for kx, ky, kr in keep_out):
-                    placed.append(Solid(kind, float(x), float(y), float(heading), proto.length,
-                                        proto.width, proto.height))
-                    break
-            else:
-                raise RuntimeError(
-                    f"env.obstacles: could not place {len(kinds)} obstacles with gap {op.gap} m in "
-                    f"a {w:.2f} x {h:.2f} m arena; lower obstacles.boxes/cylinders or gap")
-        return tuple(placed)
-
-    def _free(self, x: float, y: float, clearance: float) -> bool:
-        w, h = self.extent
-        inside = clearance <= x <= w - clearance and clearance <= y <= h - clearance
-        return inside and point_clearance(x, y, self.solids) >= clearance
-
-    def _sample_start(self, rng: np.random.Generator) -> tuple[float, float, float] | None:
-        w, h = self.extent
-        for _ in range(200):
-            x, y = rng.uniform(0, w), rng.uniform(0, h)
-            if self._free(x, y, self.start_clearance):
-                return float(x), float(y), float(rng.uniform(-math.pi, math.pi))
-        return None
-
-    def _sample_goal(self, rng: np.random.Generator, start, lo: float, hi: float
-                     ) -> tuple[float, float] | None:
-        for _ in range(300):
-            d, a = rng.uniform(lo, hi), rng.uniform(-math.pi, math.pi)
-            x, y = start[0] + d * math.cos(a), start[1] + d * math.sin(a)
-            if self._free(x, y, self.goal_clearance):
-                return float(x), float(y)
-        return None
+        return place_obstacles(rng, self.obstacle_params, self.extent, keep_out)
 
     def goal_distance_range(self) -> tuple[float, float]:
         """The goal distance range of the next reset (the curriculum's current stage)."""
@@ -348,11 +252,12 @@ class GoalNavigationEnv(gym.Env):
             self.obstacles = (self._fixed_obstacles if self._fixed_obstacles is not None
                               else self._place_obstacles(rng, fixed_start, fixed_goal))
             self.solids = self.wall_solids + self.map_solids + self.obstacles
-            start = tuple(float(v) for v in fixed_start) if fixed_start else self._sample_start(rng)
+            start = (tuple(float(v) for v in fixed_start) if fixed_start
+                     else sample_start(rng, self.extent, self.solids, self.start_clearance))
             if start is None:
                 continue
             goal = (tuple(float(v) for v in fixed_goal) if fixed_goal
-                    else self._sample_goal(rng, start, lo, hi))
+                    else sample_goal(rng, start, lo, hi, self.extent, self.solids, self.goal_clearance))
             if goal is not None:
                 break
         else:
@@ -403,16 +308,8 @@ class GoalNavigationEnv(gym.Env):
         r = self.robot
         robot = np.array(footprint_corners(x, y, heading, r.length, r.width, r.footprint_offset))
         reach = 0.5 * math.hypot(r.length, r.width) + abs(r.footprint_offset)
-        for s in self.solids:
-            if math.hypot(x - s.x, y - s.y) > reach + s.radius:
-                continue
-            if s.kind == "cylinder":
-                if _box_circle_overlap(robot, s.x, s.y, s.length / 2):
-                    return True
-            elif boxes_overlap(robot, np.array(footprint_corners(s.x, s.y, s.heading, s.length,
-                                                                 s.width))):
-                return True
-        return False
+        return footprint_hits(robot, x, y, reach, self.solids,
+                              lambda s: footprint_corners(s.x, s.y, s.heading, s.length, s.width))
 
     def step(self, action):
         action = checked_action(action, -1.0, 1.0)
@@ -481,10 +378,6 @@ class GoalNavigationEnv(gym.Env):
         return {"state": vector, "image": self.scene.render_camera(s.x, s.y, s.heading)}
 
     @property
-    def last_state(self) -> StepState | None:
-        return self._last
-
-    @property
     def ranges(self) -> np.ndarray:
         """The latest readings as the robot sees them (with noise), metres."""
         return self._ranges.copy()
@@ -494,42 +387,27 @@ class GoalNavigationEnv(gym.Env):
         """Top-down RGB drawing: arena, obstacles, rays, goal, trajectory and robot; size rows."""
         w, h = self.extent
         pad = 0.15
-        scale = size / (h + 2 * pad)
+        scale = (size // 2 * 2) / (h + 2 * pad)
         width = int(round((w + 2 * pad) * scale)) // 2 * 2
-        size = size // 2 * 2
-
-        def px(xy) -> np.ndarray:
-            xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-            return np.round(np.stack([(xy[:, 0] + pad) * scale,
-                                      (h + pad - xy[:, 1]) * scale], 1)).astype(np.int32)
-
-        img = np.full((size, width, 3), 235, np.uint8)
-        colours = {"wall": (90, 90, 95), "box": (165, 105, 55), "cylinder": (50, 115, 205)}
+        draw = TopDown(np.full((size // 2 * 2, width, 3), 235, np.uint8), -pad, h + pad, scale)
         for k, solid in enumerate(self.solids):
-            kind = "wall" if k < len(self.wall_solids) else solid.kind
+            colour = SOLID_COLOURS["wall" if k < len(self.wall_solids) else solid.kind]
             if solid.kind == "cylinder":
-                cv2.circle(img, tuple(int(v) for v in px([solid.x, solid.y])[0]),
-                           max(1, int(round(solid.length / 2 * scale))), colours[kind], -1, cv2.LINE_AA)
+                draw.circle((solid.x, solid.y), solid.length / 2, colour)
             else:
-                corners = footprint_corners(solid.x, solid.y, solid.heading, solid.length, solid.width)
-                cv2.fillPoly(img, [px(corners)], colours[kind], cv2.LINE_AA)
-        g = tuple(int(v) for v in px(self.goal)[0])
-        cv2.circle(img, g, max(2, int(round(self.goal_radius * scale))), (30, 170, 60), 1, cv2.LINE_AA)
-        cv2.circle(img, g, 3, (30, 170, 60), -1, cv2.LINE_AA)
+                draw.polygon(footprint_corners(solid.x, solid.y, solid.heading, solid.length,
+                                               solid.width), colour)
+        draw.circle(self.goal, self.goal_radius, (30, 170, 60), thickness=1, min_px=2)
+        draw.circle(self.goal, 0.0, (30, 170, 60), min_px=3)
         s = self.state
         starts, ends = self.sensor.hit_points(s.x, s.y, s.heading, self._ranges)
-        for a, b, r in zip(px(starts), px(ends), self._ranges, strict=True):
-            colour = (220, 60, 60) if r < self.sensor.max_range - 1e-6 else (250, 170, 170)
-            cv2.line(img, tuple(int(v) for v in a), tuple(int(v) for v in b), colour, 1, cv2.LINE_AA)
-        if len(self._trajectory) > 1:
-            cv2.polylines(img, [px(self._trajectory)], False, (200, 50, 200), 1, cv2.LINE_AA)
+        for a, b, r in zip(starts, ends, self._ranges, strict=True):
+            draw.line(a, b, (220, 60, 60) if r < self.sensor.max_range - 1e-6 else (250, 170, 170))
+        draw.polyline(self._trajectory, (200, 50, 200))
         r = self.robot
-        cv2.fillPoly(img, [px(footprint_corners(s.x, s.y, s.heading, r.length, r.width,
-                                                r.footprint_offset))], (30, 60, 160), cv2.LINE_AA)
-        nose = px([s.x + 0.15 * math.cos(s.heading), s.y + 0.15 * math.sin(s.heading)])[0]
-        cv2.line(img, tuple(int(v) for v in px([s.x, s.y])[0]), tuple(int(v) for v in nose),
-                 (255, 255, 255), 1, cv2.LINE_AA)
-        return img
+        draw.robot(footprint_corners(s.x, s.y, s.heading, r.length, r.width, r.footprint_offset),
+                   s.x, s.y, s.heading, (30, 60, 160), 0.15)
+        return draw.image
 
     def render(self):
         if self.render_mode != "rgb_array":

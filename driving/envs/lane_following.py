@@ -28,6 +28,7 @@ from driving.sim.robot import (
     wheel_velocities,
 )
 from driving.sim.scene import RenderParams, Scene
+from driving.sim.topdown import TopDown
 from driving.world.lanes import LanePose, geometry
 from driving.world.map import Map, load_map
 from rewards.registry import make_reward
@@ -246,7 +247,7 @@ class LaneFollowingEnv(gym.Env):
         return int(spec.max_episode_steps) if spec is not None and spec.max_episode_steps else 500
 
     def _info(self, state: StepState, terms: dict) -> dict:
-        info = {f.name: getattr(state, f.name) for f in fields(state) if f.name != "extras"}
+        info = {f.name: getattr(state, f.name) for f in fields(state)}
         info["lane_progress_total"] = self._progress
         info["reward_terms"] = dict(terms)
         return info
@@ -275,10 +276,6 @@ class LaneFollowingEnv(gym.Env):
         out[6:] = (s.v / self.robot.max_wheel_speed, s.omega / 10.0, *prev[:2])
         return out
 
-    @property
-    def last_state(self) -> StepState | None:
-        return self._last
-
     def lane_pose(self) -> LanePose | None:
         """The robot's current lane pose, with progress since reset filled in."""
         lp = self.geometry.lane_pose((self.state.x, self.state.y), self.state.heading)
@@ -290,31 +287,24 @@ class LaneFollowingEnv(gym.Env):
         gt = self.scene.ground
         ts = self.map.tile_size
         w, h = self.map.extent
-        lo = gt.world_to_px(np.array([-0.25 * ts, h + 0.25 * ts]))
+        x0, y0 = -0.25 * ts, h + 0.25 * ts
+        lo = gt.world_to_px(np.array([x0, y0]))
         hi = gt.world_to_px(np.array([w + 0.25 * ts, -0.25 * ts]))
-        scale = size / (hi[1] - lo[1])
-        width = int(round((hi[0] - lo[0]) * scale))
-
-        def px(xy) -> np.ndarray:
-            return np.round((gt.world_to_px(np.asarray(xy)) - lo) * scale).astype(np.int32)
-
+        scale = size / (h + 0.5 * ts)
         if self._topdown_base is None or self._topdown_base.shape[0] != size:
             crop = gt.image[int(lo[1]):int(np.ceil(hi[1])), int(lo[0]):int(np.ceil(hi[0]))]
-            img = cv2.resize(crop, (width, size), interpolation=cv2.INTER_AREA)
+            width = int(round((w + 0.5 * ts) * scale))
+            base = TopDown(cv2.resize(crop, (width, size), interpolation=cv2.INTER_AREA), x0, y0, scale)
             for o in self.map.objects:
                 if o.collidable:
-                    cv2.fillPoly(img, [px(footprint_corners(o.x, o.y, o.heading, *o.footprint))], (255, 140, 0))
-            self._topdown_base = img
-        img = self._topdown_base.copy()
-        if len(self._trajectory) > 1:
-            cv2.polylines(img, [px(self._trajectory)], False, (255, 60, 200), 1, cv2.LINE_AA)
-        s = self.state
-        robot = footprint_corners(s.x, s.y, s.heading, self.robot.length * 1.3, self.robot.width * 1.3)
-        cv2.fillPoly(img, [px(robot)], (30, 90, 255))
-        nose = px([s.x + 0.12 * math.cos(s.heading), s.y + 0.12 * math.sin(s.heading)])
-        cv2.line(img, tuple(int(v) for v in px([s.x, s.y])), tuple(int(v) for v in nose),
-                 (255, 255, 255), 1, cv2.LINE_AA)
-        return img
+                    base.polygon(footprint_corners(o.x, o.y, o.heading, *o.footprint), (255, 140, 0))
+            self._topdown_base = base.image
+        draw = TopDown(self._topdown_base, x0, y0, scale)
+        draw.polyline(self._trajectory, (255, 60, 200))
+        s, r = self.state, self.robot
+        draw.robot(footprint_corners(s.x, s.y, s.heading, r.length * 1.3, r.width * 1.3),
+                   s.x, s.y, s.heading, (30, 90, 255), 0.12)
+        return draw.image
 
     def render(self):
         if self.render_mode != "rgb_array":

@@ -82,7 +82,7 @@ class Collector:
         return np.stack([self.action_space.sample() for _ in range(self.num_envs)])
 
     def step_async(self, actions: np.ndarray) -> None:
-        if self.vector is not None:
+        if isinstance(self.vector, gym.vector.AsyncVectorEnv):
             self.vector.step_async(actions)
         self._actions = actions
 
@@ -96,7 +96,10 @@ class Collector:
                 obs = self._reset_one()
             return Steps(obs[None], np.array([reward]), np.array([terminated]), np.array([truncated]),
                          [info], final)
-        obs, reward, terminated, truncated, info = self.vector.step_wait()
+        if isinstance(self.vector, gym.vector.AsyncVectorEnv):
+            obs, reward, terminated, truncated, info = self.vector.step_wait()
+        else:
+            obs, reward, terminated, truncated, info = self.vector.step(self._actions)
         done = np.logical_or(terminated, truncated)
         infos, final = [], []
         for k in range(self.num_envs):

@@ -121,10 +121,13 @@ class LoadedPolicy:
 
     __call__ = act
 
-    def make_env(self, render_mode: str | None = None, **env_kwargs: Any) -> gym.Env:
+    def make_env(self, render_mode: str | None = None, max_episode_steps: int | None = None,
+                 **env_kwargs: Any) -> gym.Env:
         """The env this policy was trained on (env_kwargs override its kwargs, e.g. map)."""
         env_cfg = dict(self.config["env"])
         env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
+        if max_episode_steps is not None:
+            env_cfg["max_episode_steps"] = int(max_episode_steps)
         return make_env(env_cfg, self.config.get("reward"), self.config.get("obs"), render_mode)
 
 

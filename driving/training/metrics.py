@@ -199,7 +199,7 @@ def summarize(records: list[dict[str, Any]]) -> dict[str, float]:
     out: dict[str, float] = {"episodes": float(len(records))}
     if not records:
         return out
-    keys = [k for k in records[0] if isinstance(records[0][k], (int, float, bool))]
+    keys = [k for k in records[0] if isinstance(records[0][k], (int, float, bool)) and k != "seed"]
     for key in dict.fromkeys(keys + [k for r in records for k in r if k.startswith("reward_terms/")]):
         values = np.array([float(r.get(key, 0.0)) for r in records])
         finite = values[~np.isnan(values)]

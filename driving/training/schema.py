@@ -73,6 +73,9 @@ class EvalConfig:
     """Seed of the evaluation starts (lane poses, navigation scenarios); null: the run's seed + 10,000."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Env kwargs the evaluation env overrides (e.g. no curriculum)."""
+    max_episode_steps: int | None = None
+    """Episode limit of the evaluation env; null: the env's (lane: 500 steps, which at the speed
+    floor's 0.9 m/s is about one lap of large_loop, so a lap needs a longer evaluation)."""
     video: bool = True
     """An mp4 of the first episode of each evaluation, in videos/."""
     video_fps: int = 30

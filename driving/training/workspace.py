@@ -89,6 +89,8 @@ class Workspace:
         self.envs = Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed, t.overlap,
                               t.asynchronous)
         eval_env_cfg = OmegaConf.merge(cfg.env, {"kwargs": cfg.eval.env_kwargs or {}})
+        if cfg.eval.max_episode_steps is not None:
+            eval_env_cfg.max_episode_steps = int(cfg.eval.max_episode_steps)
         self.eval_env = make_env(eval_env_cfg, cfg.get("reward"), cfg.obs,
                                  render_mode="rgb_array" if cfg.eval.video else None)
         obs_space, action_space = self.envs.observation_space, self.envs.action_space

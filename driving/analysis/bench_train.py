@@ -1,0 +1,77 @@
+"""Whole-loop training throughput: sequential versus overlapped, measured in one run.
+
+    python scripts/benchmark.py train                      # state and pixel runs
+    python scripts/benchmark.py train autoencoder=AE.pt    # and encoded runs
+
+Each variant trains the recipe (`+recipe=<obs>`) for `steps` env steps from a
+fresh run folder: sequential (one env in the learner's process, env step then
+update), and overlapped (`train.overlap=true`: the env steps in a spawned worker
+while the learner updates; with `num_envs` workers). The figure is env steps and
+updates per second of the whole loop (wall clock from the first step to the
+last, construction and evaluation excluded), with /proc/loadavg beside it; the
+ratio overlapped / sequential is what the variants are compared by.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from driving.analysis.machine import loadavg
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _config(overrides: list[str]):
+    from hydra import compose, initialize_config_dir
+
+    import driving.training.schema  # noqa: F401
+
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        return compose("train", overrides=overrides)
+
+
+def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str | None) -> dict:
+    """One training run of `steps` env steps; whole-loop rates."""
+    from driving.training.workspace import Workspace
+
+    os.environ.setdefault("WANDB_MODE", "disabled")
+    start = min(500, steps // 4)
+    overrides = [f"+recipe={obs}", "logger=none", "train.progress=false", f"train.total_steps={steps}",
+                 f"train.start_steps={start}", f"eval.every={10 * steps}", "eval.episodes=1",
+                 "eval.final_episodes=0", f"checkpoint.every={10 * steps}", "replay.capacity=20000",
+                 f"train.overlap={str(overlap).lower()}", f"train.num_envs={num_envs}",
+                 "env.max_episode_steps=200"]
+    if obs == "encoded":
+        overrides.append(f"obs.checkpoint={autoencoder}")
+    with tempfile.TemporaryDirectory() as run_dir:
+        ws = Workspace(_config(overrides), run_dir=run_dir)
+        t0 = time.perf_counter()
+        ws.train()
+        wall = time.perf_counter() - t0
+        evals = [json.loads(line) for line in (Path(run_dir) / "eval.jsonl").read_text().splitlines()]
+        wall -= sum(e["eval_wall_s"] for e in evals)
+        updates = ws.agent.num_updates
+    return {"obs": obs, "overlap": overlap, "num_envs": num_envs, "steps": steps,
+            "wall_s": round(wall, 2), "env_steps_per_s": round(steps / wall, 1),
+            "updates_per_s": round(updates / wall, 1), "updates": updates, "loadavg": loadavg()}
+
+
+def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 600) -> dict:
+    """Every obs kind sequential, then overlapped with one and with two env workers."""
+    kinds = ["state", "pixels"] + (["encoded"] if autoencoder else [])
+    out: dict = {"loadavg_before": loadavg(), "results": [], "ratios": {}}
+    for obs in kinds:
+        n = pixel_steps if obs == "pixels" else steps
+        seq = measure(obs, n, False, 1, autoencoder)
+        out["results"].append(seq)
+        for workers in (1, 2):
+            over = measure(obs, n, True, workers, autoencoder)
+            out["results"].append(over)
+            out["ratios"][f"{obs}/overlap_{workers}env_over_sequential"] = round(
+                over["env_steps_per_s"] / seq["env_steps_per_s"], 2)
+    out["loadavg_after"] = loadavg()
+    return out
