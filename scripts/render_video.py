@@ -14,10 +14,7 @@ import json
 import logging
 from pathlib import Path
 
-import cv2
 import hydra
-import imageio.v2 as imageio
-import numpy as np
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
@@ -25,6 +22,7 @@ from driving.experts import ExpertPolicy
 from driving.files import write_text
 from driving.training.factory import load_policy, make_env, plain
 from driving.training.rollout import evaluate
+from driving.training.video import EpisodeVideo
 
 log = logging.getLogger("render_video")
 
@@ -41,61 +39,13 @@ def policy_and_env(cfg: DictConfig):
     return policy, policy.make_env("rgb_array", **overrides)
 
 
-class EpisodeVideo:
-    """One H.264 mp4 per episode with the overlay, and a GIF of the first."""
-
-    def __init__(self, cfg: DictConfig, out: Path):
-        self.cfg, self.out = cfg, out
-        self.writer, self.gif = None, []
-
-    def begin(self, k: int):
-        self.close()
-        cfg = self.cfg
-        self.writer = imageio.get_writer(self.out / f"episode_{k:02d}.mp4", fps=int(cfg.fps),
-                                         codec="libx264", macro_block_size=2, pixelformat="yuv420p")
-
-        def on_step(env, info, reward, total):
-            frame = overlay(env.render(), info, reward, total)
-            self.writer.append_data(frame)
-            if k == 0 and cfg.gif and len(self.gif) < int(cfg.gif_frames) and info["step"] % 2 == 0:
-                s = float(cfg.gif_scale)
-                self.gif.append(cv2.resize(frame, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
-
-        return on_step, None
-
-    def close(self) -> None:
-        if self.writer is not None:
-            self.writer.close()
-            self.writer = None
-        if self.gif:
-            imageio.mimsave(self.out / "episode_00.gif", self.gif,
-                            duration=1000 * 2 / int(self.cfg.fps), loop=0)
-            self.gif = []
-
-
-def overlay(frame: np.ndarray, info: dict, reward: float, total: float) -> np.ndarray:
-    """The env's frame with a text panel below it."""
-    lines = [f"step {info['step']:4d}  v {info['v']:+.2f} m/s  omega {info['omega']:+.2f} rad/s",
-             f"lane dist {info['lane_dist']:+.3f} m  angle {np.degrees(info['lane_angle']):+.0f} deg"
-             f"  progress {info['lane_progress_total']:.2f} m",
-             f"reward {reward:+.2f}  return {total:+.1f}"]
-    terms = info.get("reward_terms") or {}
-    lines.append("  ".join(f"{k} {v:+.2f}" for k, v in terms.items()))
-    panel = np.zeros((18 * len(lines) + 8, frame.shape[1], 3), np.uint8)
-    for k, text in enumerate(lines):
-        cv2.putText(panel, text, (6, 18 * (k + 1)), cv2.FONT_HERSHEY_SIMPLEX, 0.42,
-                    (235, 235, 235), 1, cv2.LINE_AA)
-    out = np.concatenate([frame, panel], axis=0)
-    h, w = out.shape[:2]
-    return np.ascontiguousarray(out[: h - h % 2, : w - w % 2])
-
-
 @hydra.main(config_path="../conf", config_name="render_video", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     policy, env = policy_and_env(cfg)
-    video = EpisodeVideo(cfg, out)
+    video = EpisodeVideo(out, int(cfg.fps), int(cfg.gif_frames) if cfg.gif else 0,
+                         float(cfg.gif_scale))
     try:
         summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), video.begin)
     finally:

@@ -17,6 +17,76 @@ from gymnasium.error import DependencyNotInstalled
 log = logging.getLogger(__name__)
 
 
+def h264_writer(path: str | os.PathLike, fps: int):
+    """An imageio writer of browser-playable H.264 (yuv420p, even sides kept as they are)."""
+    import imageio.v2 as imageio
+
+    return imageio.get_writer(path, fps=int(fps), codec="libx264", macro_block_size=2,
+                              pixelformat="yuv420p")
+
+
+def overlay(frame: np.ndarray, info: dict, reward: float, total: float) -> np.ndarray:
+    """The env's frame with a text panel below it: speed, lane pose, reward and its terms."""
+    import cv2
+
+    lines = [f"step {info['step']:4d}  v {info['v']:+.2f} m/s  omega {info['omega']:+.2f} rad/s"]
+    if "lane_dist" in info:
+        lines.append(f"lane dist {info['lane_dist']:+.3f} m  angle {np.degrees(info['lane_angle']):+.0f} deg"
+                     f"  progress {info['lane_progress_total']:.2f} m")
+    elif "goal_distance" in info:
+        lines.append(f"goal {info['goal_distance']:.2f} m at {np.degrees(info['goal_angle']):+.0f} deg")
+    lines.append(f"reward {reward:+.2f}  return {total:+.1f}")
+    terms = info.get("reward_terms") or {}
+    lines.append("  ".join(f"{k} {v:+.2f}" for k, v in terms.items()))
+    panel = np.zeros((18 * len(lines) + 8, frame.shape[1], 3), np.uint8)
+    for k, text in enumerate(lines):
+        cv2.putText(panel, text, (6, 18 * (k + 1)), cv2.FONT_HERSHEY_SIMPLEX, 0.42,
+                    (235, 235, 235), 1, cv2.LINE_AA)
+    out = np.concatenate([frame, panel], axis=0)
+    h, w = out.shape[:2]
+    return np.ascontiguousarray(out[: h - h % 2, : w - w % 2])
+
+
+class EpisodeVideo:
+    """One overlaid mp4 per episode (episode_00.mp4, ...) and a short GIF of the first.
+
+    `begin(k)` is a rollout.evaluate `on_episode` callback; call `close()` at the end.
+    """
+
+    def __init__(self, out: str | os.PathLike, fps: int = 30, gif_frames: int = 0,
+                 gif_scale: float = 0.4, gif_every: int = 2, gif_name: str = "episode_00.gif"):
+        self.out, self.fps = Path(out), int(fps)
+        self.gif_frames, self.gif_scale, self.gif_every = int(gif_frames), float(gif_scale), int(gif_every)
+        self.gif_path = self.out / gif_name
+        self.writer, self.gif = None, []
+
+    def begin(self, k: int):
+        import cv2
+
+        self.close()
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.writer = h264_writer(self.out / f"episode_{k:02d}.mp4", self.fps)
+
+        def on_step(env, info, reward, total):
+            frame = overlay(env.render(), info, reward, total)
+            self.writer.append_data(frame)
+            if k == 0 and len(self.gif) < self.gif_frames and info["step"] % self.gif_every == 0:
+                s = self.gif_scale
+                self.gif.append(cv2.resize(frame, None, fx=s, fy=s, interpolation=cv2.INTER_AREA))
+
+        return on_step, None
+
+    def close(self) -> None:
+        import imageio.v2 as imageio
+
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+        if self.gif:
+            imageio.mimsave(self.gif_path, self.gif, duration=1000 * self.gif_every / self.fps, loop=0)
+            self.gif = []
+
+
 class VideoRecorder:
     def __init__(self, out_dir: str | os.PathLike | None, fps: int = 30, max_frames: int = 1000):
         self.out_dir = Path(out_dir) if out_dir is not None else None
@@ -35,12 +105,9 @@ class VideoRecorder:
         self._close_writer()
         if not (enabled and self.enabled):
             return
-        import imageio.v2 as imageio
-
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self._path = self.out_dir / f"{name}.mp4"
-        self._writer = imageio.get_writer(self._path, fps=self.fps, codec="libx264",
-                                          macro_block_size=2, pixelformat="yuv420p")
+        self._writer = h264_writer(self._path, self.fps)
         self._frames = 0
         self.record(env)
 
