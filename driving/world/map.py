@@ -25,6 +25,7 @@ off the map or off the road is ignored (starts are drawn at random).
 from __future__ import annotations
 
 import math
+import reprlib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -187,15 +188,25 @@ class Map:
         return False
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 4
+_REPR.maxstring = _REPR.maxother = 40
+
+
+def _show(value: Any) -> str:
+    """A short repr for messages (a fuzzed or broken map may hold a million-element list)."""
+    return _REPR.repr(value)
+
+
 def _number(value: Any, where: str, lo: float = -math.inf, hi: float = math.inf) -> float:
     """A finite number in [lo, hi], or a MapError naming `where` (the file and the field)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise MapError(f"{where} must be a number, got {value!r}")
+        raise MapError(f"{where} must be a number, got {_show(value)}")
     x = float(value)
     if not math.isfinite(x):
-        raise MapError(f"{where} must be finite, got {value!r}")
+        raise MapError(f"{where} must be finite, got {_show(value)}")
     if not lo <= x <= hi:
-        raise MapError(f"{where} must be in [{lo:g}, {hi:g}], got {value!r}")
+        raise MapError(f"{where} must be in [{lo:g}, {hi:g}], got {_show(value)}")
     return x
 
 
@@ -203,20 +214,20 @@ def _index_pair(value: Any, where: str) -> tuple[int, int]:
     """[i, j] of integers (a tile index), or a MapError."""
     if not (isinstance(value, (list, tuple)) and len(value) == 2
             and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
-        raise MapError(f"{where} must be [i, j] of integers, got {value!r}")
+        raise MapError(f"{where} must be [i, j] of integers, got {_show(value)}")
     return int(value[0]), int(value[1])
 
 
 def _xy(value: Any, where: str, lengths: tuple[int, ...] = (2,)) -> list[float]:
     if not (isinstance(value, (list, tuple)) and len(value) in lengths):
-        raise MapError(f"{where} must be [x, y], got {value!r}")
+        raise MapError(f"{where} must be [x, y], got {_show(value)}")
     return [_number(v, f"{where}[{k}]") for k, v in enumerate(value)]
 
 
 def _flag(desc: dict, key: str, default: bool, where: str) -> bool:
     value = desc.get(key, default)
     if not isinstance(value, bool):
-        raise MapError(f"{where}: '{key}' must be true or false, got {value!r}")
+        raise MapError(f"{where}: '{key}' must be true or false, got {_show(value)}")
     return value
 
 
@@ -228,17 +239,17 @@ def _warn_or_raise(strict: bool, message: str) -> None:
 
 def _parse_tile(text: Any, where: str) -> tuple[str, str]:
     if not isinstance(text, str):
-        raise MapError(f"{where}: tile must be a string like 'straight/N', got {text!r}")
+        raise MapError(f"{where}: tile must be a string like 'straight/N', got {_show(text)}")
     text = text.strip()
     if "/" in text:
         kind, orient = (s.strip() for s in text.split("/", 1))
     else:
         kind, orient = text, "E"
     if kind not in DRIVABLE_KINDS and kind not in NON_DRIVABLE_KINDS:
-        raise MapError(f"{where}: unknown tile kind {kind!r} (known: "
+        raise MapError(f"{where}: unknown tile kind {_show(kind)} (known: "
                        f"{', '.join(DRIVABLE_KINDS + NON_DRIVABLE_KINDS)})")
     if orient not in ORIENTATIONS:
-        raise MapError(f"{where}: bad orientation {orient!r} in {text!r} (use N, E, S or W)")
+        raise MapError(f"{where}: bad orientation {_show(orient)} in {_show(text)} (use N, E, S or W)")
     return kind, orient
 
 
@@ -247,7 +258,7 @@ def _se2(node: Any, where: str) -> tuple[float, float, float]:
     if isinstance(node, dict) and "~SE2Transform" in node:
         node = node["~SE2Transform"]
     if not isinstance(node, dict):
-        raise MapError(f"{where}: expected an SE2Transform mapping, got {node!r}")
+        raise MapError(f"{where}: expected an SE2Transform mapping, got {_show(node)}")
     x, y = _xy(node.get("p", [0.0, 0.0]), f"{where}.p")
     theta = math.radians(_number(node.get("theta_deg", 0.0), f"{where}.theta_deg"))
     if "theta" in node:
@@ -267,7 +278,7 @@ def _object_pose(desc: dict, h: int, ts: float, where: str) -> tuple[float, floa
     if "place" in desc:
         place = desc["place"]
         if not isinstance(place, dict):
-            raise MapError(f"{where}: 'place' must be a mapping with tile and relative, got {place!r}")
+            raise MapError(f"{where}: 'place' must be a mapping with tile and relative, got {_show(place)}")
         i, j = _index_pair(place.get("tile"), f"{where}: 'place.tile'")
         dx, dy, th = _se2(place.get("relative", {}), where + ".place.relative")
         # duckietown-world counts tile rows upward from the bottom row.
@@ -277,7 +288,7 @@ def _object_pose(desc: dict, h: int, ts: float, where: str) -> tuple[float, floa
         slot = att.get("slot") if isinstance(att, dict) else None
         if not isinstance(att, dict) or isinstance(slot, bool) or not isinstance(slot, int) \
                 or slot not in SLOT_OFFSETS:
-            raise MapError(f"{where}: 'attach' needs tile: [i, j] and slot 0..7, got {att!r}")
+            raise MapError(f"{where}: 'attach' needs tile: [i, j] and slot 0..7, got {_show(att)}")
         i, j = _index_pair(att.get("tile"), f"{where}: 'attach.tile'")
         ox, oy = SLOT_OFFSETS[slot]
         # As duckietown-world: (tile index + slot offset) * tile_size, in its
@@ -295,7 +306,7 @@ def _parse_tiles(rows: Any, path: str) -> list[list[Tile]]:
     tiles: list[list[Tile]] = []
     for j, row in enumerate(rows):
         if not isinstance(row, list) or not row:
-            raise MapError(f"{path}: tiles row {j} must be a non-empty list, got {row!r}")
+            raise MapError(f"{path}: tiles row {j} must be a non-empty list, got {_show(row)}")
         if width is None:
             width = len(row)
             if width > MAX_TILES_PER_SIDE or width * len(rows) > MAX_TILES:
@@ -311,14 +322,14 @@ def _parse_tiles(rows: Any, path: str) -> list[list[Tile]]:
 def _object_items(node: Any, path: str) -> list[tuple[str, Any]]:
     if node is None:
         return []
+    if isinstance(node, (dict, list)) and len(node) > MAX_OBJECTS:
+        raise MapError(f"{path}: {len(node)} objects, more than {MAX_OBJECTS}")
     if isinstance(node, dict):
         items = [(str(k), v) for k, v in node.items()]
     elif isinstance(node, list):
         items = [(f"object{k}", v) for k, v in enumerate(node)]
     else:
         raise MapError(f"{path}: 'objects' must be a list or a mapping, got {type(node).__name__}")
-    if len(items) > MAX_OBJECTS:
-        raise MapError(f"{path}: {len(items)} objects, more than {MAX_OBJECTS}")
     return items
 
 
@@ -326,12 +337,12 @@ def _parse_object(oname: str, desc: Any, m: Map, strict: bool, unknown_seen: set
                   ) -> MapObject | None:
     """One object, or None for a decorative one off the map (skipped with a warning)."""
     path, ts, (w, h) = m.path, m.tile_size, (m.width, m.height)
-    where = f"{path}: object {oname!r}"
+    where = f"{path}: object {_show(oname)}"
     if not isinstance(desc, dict):
-        raise MapError(f"{where}: must be a mapping, got {desc!r}")
+        raise MapError(f"{where}: must be a mapping, got {_show(desc)}")
     kind = desc.get("kind")
     if not isinstance(kind, str) or not kind:
-        raise MapError(f"{where}: 'kind' must be a name like 'duckie', got {kind!r}")
+        raise MapError(f"{where}: 'kind' must be a name like 'duckie', got {_show(kind)}")
     known = kind in OBJECT_KINDS or kind.startswith("sign")
     x, y, heading = _object_pose(desc, h, ts, where)
     if not (-0.5 * ts <= x <= (w + 0.5) * ts and -0.5 * ts <= y <= (h + 0.5) * ts):
@@ -355,7 +366,7 @@ def _parse_object(oname: str, desc: Any, m: Map, strict: bool, unknown_seen: set
     if not known:
         if kind not in unknown_seen:
             unknown_seen.add(kind)
-            _warn_or_raise(strict, f"{where}: unknown kind {kind!r}; drawn as a generic box, "
+            _warn_or_raise(strict, f"{where}: unknown kind {_show(kind)}; drawn as a generic box, "
                                    "colliding only where it reaches a drivable tile")
         o = MapObject(oname, kind, x, y, heading, height, o.optional, o.static,
                       solid=m.reaches_drivable(o))
@@ -383,10 +394,10 @@ def _parse_start_pose(data: dict, m: Map) -> tuple[float, float, float] | None:
     sp, where = data["start_pose"], f"{m.path}: 'start_pose'"
     form = "must be [[x, y, z], angle] or [x, y, heading_deg]"
     if not isinstance(sp, (list, tuple)) or len(sp) not in (2, 3):
-        raise MapError(f"{where} {form}, got {sp!r}")
+        raise MapError(f"{where} {form}, got {_show(sp)}")
     if len(sp) == 2:
         if not isinstance(sp[0], (list, tuple)) or len(sp[0]) not in (2, 3):
-            raise MapError(f"{where} {form}, got {sp!r}")
+            raise MapError(f"{where} {form}, got {_show(sp)}")
         xz = [_number(v, f"{where}[0][{k}]") for k, v in enumerate(sp[0])]
         x, y, heading = xz[0], m.height * m.tile_size - xz[-1], _number(sp[1], f"{where}[1]")
     else:
