@@ -52,16 +52,20 @@ class LaneFollowingController:
             v = self.speed
             omega = self.omega(lp.dist, lp.angle, dt, v * base.robot.max_wheel_speed, lp.curvature)
         if base.action_mode == "velocity_steering":
-            return np.array([v, np.clip(omega / base.max_omega, -1, 1)], np.float32)
-        r = base.robot
-        half = 0.5 * omega * r.wheel_baseline / r.max_wheel_speed
-        wheels = np.array([v - half, v + half])
-        low, high = base.action_space.low, base.action_space.high
-        # Keep the turn when a wheel saturates: shift both commands together.
-        over = max(0.0, wheels.max() - high[0])
-        under = max(0.0, low[0] - wheels.min())
-        wheels = wheels - over + under
-        return np.clip(wheels, low, high).astype(np.float32)
+            command = np.array([v, np.clip(omega / base.max_omega, -1, 1)], np.float32)
+        else:
+            r = base.robot
+            half = 0.5 * omega * r.wheel_baseline / r.max_wheel_speed
+            wheels = np.array([v - half, v + half])
+            low, high = base.command_low, base.command_high
+            # Keep the turn when a wheel saturates: shift both commands together.
+            over = max(0.0, wheels.max() - high[0])
+            under = max(0.0, low[0] - wheels.min())
+            command = np.clip(wheels - over + under, low, high).astype(np.float32)
+        if base.symmetric_actions:  # the env's [-1, 1] actions map onto the command range
+            low, high = base.command_low, base.command_high
+            return (2.0 * (command - low) / (high - low) - 1.0).astype(np.float32)
+        return command
 
 
 

@@ -31,8 +31,11 @@ def test_one_env_lane_run_matches_the_run_recorded_before_the_redesign(tmp_path)
         for key in ("critic_loss", "q", "actor_loss"):
             if key in old:
                 assert new[key] == pytest.approx(old[key], rel=1e-6), key
+    # The evaluation env is the process's second scene. At 10c6f28 a second scene rendered
+    # 1-7 % of pixels 2-7 levels off the first (issue 12); now every scene renders the same
+    # pose identically, so the evaluation's actions moved by float noise: approx, not ==.
     (evaluation,) = read(tmp_path / "eval.jsonl")
     (old_eval,) = RECORDING["eval"]
     assert evaluation["step"] == old_eval["step"]
-    assert evaluation["episode_return"] == old_eval["episode_reward"]
-    assert evaluation["lane_distance_m"] == old_eval["lane_distance_m/mean"]
+    assert evaluation["episode_return"] == pytest.approx(old_eval["episode_reward"], rel=1e-4)
+    assert evaluation["lane_distance_m"] == pytest.approx(old_eval["lane_distance_m/mean"], rel=1e-4)

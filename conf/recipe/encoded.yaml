@@ -1,7 +1,13 @@
 # @package _global_
 # The learning recipe on the frozen autoencoder's 480-dim embeddings.
 #   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt seed=0
+# Evaluations during training are fewer than the state recipe's (each step renders and
+# encodes); the final numbers come from scripts/results_report.py on best.pt.
 defaults:
   - state
   - override /obs: encoded
   - _self_
+
+eval:
+  episodes: 5
+  final_episodes: 0

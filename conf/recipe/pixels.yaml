@@ -1,6 +1,8 @@
 # @package _global_
-# The learning recipe from raw 120 x 160 camera frames (the paper's CNN, one shared encoder
-# trained by the critic, bf16 autocast and channels_last on this CPU).
+# The learning recipe from raw 120 x 160 camera frames: the paper's CNN, one shared encoder
+# trained by the critic (the actor reads detached features), bf16 autocast and
+# channels_last on this CPU, where a CNN update costs about 0.1 s: one update per two
+# env steps.
 #   python scripts/train.py +recipe=pixels seed=0
 defaults:
   - state
@@ -14,3 +16,8 @@ algo:
   dropout: 0.0
 replay:
   capacity: 50000
+train:
+  updates_per_step: 0.5
+eval:
+  episodes: 5
+  final_episodes: 0

@@ -41,6 +41,10 @@ LOOKAHEAD_M = (0.1, 0.25, 0.5)
 STATE_FIELDS = ("lane_dist", "lane_angle", "on_lane", *(f"curvature_{d:g}m" for d in LOOKAHEAD_M),
                 "v", "omega", "prev_action_0", "prev_action_1")
 """The privileged state observation (observation="state"), in this order."""
+NAVIGATION_ONLY = ("goal_distance", "prev_goal_distance", "goal_angle", "reached_goal", "ranges",
+                   "max_range")
+LANE_INFO = tuple(f.name for f in fields(StepState) if f.name not in NAVIGATION_ONLY)
+"""The StepState fields the lane world's info carries (the navigation fields do not apply)."""
 SAFETY_RAD_MULT = 1.8  # gym-duckietown's safety-circle multiplier
 
 
@@ -61,6 +65,7 @@ class LaneFollowingEnv(gym.Env):
         wheel_low: float = 0.0,
         wheel_high: float = 1.0,
         max_omega: float = 6.0,
+        symmetric_actions: bool = False,
         dt: float = 1.0 / 30.0,
         frame_skip: int = 1,
         start_tile: tuple[int, int] | None = None,
@@ -81,8 +86,17 @@ class LaneFollowingEnv(gym.Env):
             raise ValueError(f"env.frame_skip: must be >= 1, got {frame_skip}")
         if observation not in OBSERVATIONS:
             raise ValueError(f"env.observation: {observation!r} is not one of {OBSERVATIONS}")
+        if render_mode == "human":
+            raise ValueError("render_mode='human' is not supported: duckdrive renders headless. Use "
+                             "render_mode='rgb_array' (env.render() returns camera | top-down) and "
+                             "scripts/render_video.py for videos")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"env.dt: must be a positive number of seconds, got {dt}")
+        if int(obs_height) < 8 or int(obs_width) < 8:
+            raise ValueError(f"env.obs_height/obs_width: need at least 8 x 8 pixels, got "
+                             f"{obs_height} x {obs_width}")
         self.map = map if isinstance(map, Map) else load_map(map)
         self.geometry = geometry(self.map)
         self.reward = make_reward(reward, reward_kwargs, default="lane")
@@ -91,7 +105,7 @@ class LaneFollowingEnv(gym.Env):
         self.action_mode = action_mode
         self.max_omega = float(max_omega)
         self.dt, self.frame_skip = float(dt), int(frame_skip)
-        self.start_tile = tuple(start_tile) if start_tile is not None else None
+        self.start_tile = self._checked_start_tile(start_tile)
         self.start_pose = tuple(start_pose) if start_pose is not None else None
         self.start_lateral = float(start_lateral)
         self.start_angle = math.radians(start_angle_deg)
@@ -103,11 +117,21 @@ class LaneFollowingEnv(gym.Env):
             self.observation_space = spaces.Box(-np.inf, np.inf, (len(STATE_FIELDS),), np.float32)
         else:
             self.observation_space = spaces.Box(0, 255, (obs_height, obs_width, 3), np.uint8)
+        # The robot's own command range; symmetric_actions=true exposes [-1, 1] on both
+        # axes instead (what SB3 and tanh policies expect) and maps it onto this range.
         if action_mode == "wheels":
-            self.action_space = spaces.Box(np.float32(wheel_low), np.float32(wheel_high), (2,), np.float32)
+            self.command_low = np.array([wheel_low, wheel_low], np.float32)
+            self.command_high = np.array([wheel_high, wheel_high], np.float32)
         else:
-            self.action_space = spaces.Box(np.array([0.0, -1.0], np.float32),
-                                           np.array([1.0, 1.0], np.float32), dtype=np.float32)
+            self.command_low = np.array([0.0, -1.0], np.float32)
+            self.command_high = np.array([1.0, 1.0], np.float32)
+        self.symmetric_actions = bool(symmetric_actions)
+        if self.symmetric_actions:
+            self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        else:
+            self.action_space = spaces.Box(self.command_low, self.command_high, dtype=np.float32)
+        # Videos play at simulated speed: one env step lasts dt * frame_skip.
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self.dt * self.frame_skip)))}
         self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height)
         # As gym-duckietown: only objects whose footprint reaches a drivable
         # tile can be hit or crowd the robot (a house in a grass block cannot).
@@ -123,6 +147,25 @@ class LaneFollowingEnv(gym.Env):
         self._trajectory: list[tuple[float, float]] = []
         self._last: StepState | None = None
         self._topdown_base: np.ndarray | None = None
+
+    def _checked_start_tile(self, start_tile) -> tuple[int, int] | None:
+        if start_tile is None:
+            return None
+        key = tuple(int(v) for v in start_tile)
+        if key not in self.geometry.points:
+            raise ValueError(f"env.start_tile: {list(key)} is not a drivable tile of map "
+                             f"{self.map.path} (drivable: {sorted(self.geometry.points)[:8]}...)")
+        return key
+
+    def _checked_pose(self, pose) -> tuple[float, float, float]:
+        """A finite pose on the map's road; an error names it before the robot moves."""
+        values = np.asarray(pose, dtype=np.float64).reshape(-1)
+        if values.shape != (3,) or not np.all(np.isfinite(values)):
+            raise ValueError(f"reset pose must be 3 finite numbers [x, y, heading], got {pose}")
+        x, y, heading = (float(v) for v in values)
+        if not self.geometry.on_road((x, y)):
+            raise ValueError(f"reset pose ({x:.3f}, {y:.3f}) is off the road of map {self.map.path}")
+        return x, y, heading
 
     def _on_drivable(self, o) -> bool:
         box = np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint))
@@ -168,14 +211,14 @@ class LaneFollowingEnv(gym.Env):
 
     # -- gym API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if getattr(self, "scene", None) is None:
+            raise RuntimeError("LaneFollowingEnv: reset() after close(); make a new env")
         super().reset(seed=seed)
         options = options or {}
         pose = options.get("pose") or self.start_pose
         if pose is None and self.map.start_pose is not None and self.start_tile is None:
             pose = self.map.start_pose
-        if pose is None:
-            pose = self.sample_pose()
-        x, y, heading = (float(v) for v in pose)
+        x, y, heading = self._checked_pose(pose) if pose is not None else self.sample_pose()
         self.state = RobotState(x, y, heading)
         self._steps = 0
         self._progress = 0.0
@@ -187,6 +230,12 @@ class LaneFollowingEnv(gym.Env):
         obs = self._observe()
         return obs, self._info(self._last, {})
 
+    def _command(self, action: np.ndarray) -> np.ndarray:
+        """The robot's command for an action of the action space (symmetric: [-1, 1] mapped)."""
+        if not self.symmetric_actions:
+            return action
+        return self.command_low + (action + 1.0) / 2.0 * (self.command_high - self.command_low)
+
     def _wheels(self, action: np.ndarray) -> tuple[float, float]:
         if self.action_mode == "wheels":
             return float(action[0]), float(action[1])
@@ -196,8 +245,10 @@ class LaneFollowingEnv(gym.Env):
         return (v - half) / self.robot.max_wheel_speed, (v + half) / self.robot.max_wheel_speed
 
     def step(self, action):
+        if self._last is None:
+            raise RuntimeError("LaneFollowingEnv: step() before reset()")
         action = checked_action(action, self.action_space.low, self.action_space.high)
-        wl, wr = self._wheels(action)
+        wl, wr = self._wheels(self._command(action))
         v, omega = wheel_velocities(wl, wr, self.robot)
         x0, y0 = self.state.x, self.state.y
         collided = off_road = False
@@ -247,7 +298,7 @@ class LaneFollowingEnv(gym.Env):
         return int(spec.max_episode_steps) if spec is not None and spec.max_episode_steps else 500
 
     def _info(self, state: StepState, terms: dict) -> dict:
-        info = {f.name: getattr(state, f.name) for f in fields(state)}
+        info = {name: getattr(state, name) for name in LANE_INFO}
         info["lane_progress_total"] = self._progress
         info["reward_terms"] = dict(terms)
         return info

@@ -1,0 +1,178 @@
+"""The learning results report: rows of seeded runs, one evaluation protocol, curves with 95 % intervals.
+
+    python scripts/results_report.py runs_root=RUNS out=docs/results/learning
+
+Each row of conf/results.yaml names its runs (folders under runs_root, one per
+seed). Every run's best.pt is evaluated the same way (eval.episodes seeded
+starts from eval.seed, eval.max_episode_steps steps, the eval schema of
+driving/training/metrics.py); the expert row is the PD lane follower on the
+first run's env. A run's evaluation is cached in its folder
+(`report_eval_<map>.json`, keyed by the protocol), so regenerating the report
+reads rather than reruns it. The report holds the table (mean and 95 % interval
+across seeds, Student t), the learning curves of eval return and lane metres,
+a GIF of each row's median seed, and per-map generalisation tables.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from driving.experts import ExpertPolicy, LaneFollowingController
+from driving.files import read_jsonl, write_text
+from driving.training.factory import load_policy, make_env, resolve_checkpoint
+from driving.training.rollout import evaluate
+from driving.training.video import EpisodeVideo
+
+log = logging.getLogger(__name__)
+COLUMNS = (("success", "laps without termination", "{:.0%}"), ("lane_distance_m", "lane m", "{:.1f}"),
+           ("terminated", "terminated", "{:.0%}"), ("mean_abs_lateral_m", "|lateral| m", "{:.3f}"),
+           ("mean_abs_omega", "|omega| rad/s", "{:.2f}"), ("episode_return", "return", "{:.0f}"))
+T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
+
+
+def interval(values: list[float]) -> tuple[float, float]:
+    """Mean and the half-width of its 95 % t interval (0 for a single value)."""
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) < 2:
+        return float(v.mean()) if len(v) else math.nan, 0.0
+    return float(v.mean()), T95.get(len(v) - 1, 1.96) * float(v.std(ddof=1)) / math.sqrt(len(v))
+
+
+def evaluate_run(run: Path, protocol: dict, map_name: str | None = None) -> dict[str, Any]:
+    """The run's best.pt under `protocol` (cached in the run folder)."""
+    cache = run / f"report_eval_{map_name or 'own'}.json"
+    if cache.exists():
+        saved = json.loads(cache.read_text())
+        if saved.get("protocol") == protocol:
+            return saved
+    policy = load_policy(resolve_checkpoint(run))
+    env = policy.make_env(None, protocol["max_episode_steps"], **({"map": map_name} if map_name else {}))
+    try:
+        summary, records = evaluate(env, policy, protocol["episodes"], protocol["seed"])
+    finally:
+        env.close()
+    result = {"protocol": protocol, "checkpoint": policy.checkpoint.name, "step": policy.step,
+              "summary": summary, "episodes": records}
+    write_text(cache, json.dumps(result, indent=1, default=float))
+    return result
+
+
+def evaluate_expert(env_cfg: dict, protocol: dict, map_name: str | None = None) -> dict[str, Any]:
+    env_cfg = {**env_cfg, "max_episode_steps": protocol["max_episode_steps"],
+               "kwargs": {**env_cfg.get("kwargs", {}), **({"map": map_name} if map_name else {})}}
+    env = make_env(env_cfg, None, {"kind": "state"})
+    try:
+        summary, records = evaluate(env, ExpertPolicy(env, LaneFollowingController(speed=0.5)),
+                                    protocol["episodes"], protocol["seed"])
+    finally:
+        env.close()
+    return {"summary": summary, "episodes": records}
+
+
+def _cell(values: list[float], fmt: str) -> str:
+    mean, half = interval(values)
+    if math.isnan(mean):
+        return "-"
+    return fmt.format(mean) + (f" ± {fmt.format(half).rstrip('%')}" if len(values) > 1 else "")
+
+
+def table(rows: dict[str, list[dict]]) -> str:
+    """Rows of evaluation summaries (one per seed) -> Markdown, mean ± 95 % interval."""
+    head = ["row", "seeds", "steps"] + [c[1] for c in COLUMNS]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, results in rows.items():
+        steps = sorted({r.get("step", 0) for r in results})
+        cells = [_cell([r["summary"][key] for r in results], fmt) for key, _, fmt in COLUMNS]
+        lines.append(f"| {name} | {len(results)} | {'/'.join(map(str, steps))} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def curves(rows: dict[str, list[Path]], out_png: Path) -> None:
+    """Eval return and lane metres against env steps: mean and 95 % band across seeds."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for name, runs in rows.items():
+        evals = [read_jsonl(r / "eval.jsonl") for r in runs]
+        evals = [e for e in evals if e]
+        if not evals:
+            continue
+        steps = sorted(set.intersection(*({int(x["step"]) for x in e} for e in evals)))
+        for ax, key in zip(axes, ("episode_return", "lane_distance_m"), strict=True):
+            series = [[next(x[key] for x in e if int(x["step"]) == s) for e in evals] for s in steps]
+            mean_half = [interval(v) for v in series]
+            mean = np.array([m for m, _ in mean_half])
+            half = np.array([h for _, h in mean_half])
+            line, = ax.plot(steps, mean, label=f"{name} (n={len(evals)})")
+            ax.fill_between(steps, mean - half, mean + half, alpha=0.2, color=line.get_color())
+    for ax, label in zip(axes, ("eval return", "eval lane metres per episode"), strict=True):
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[1].legend(fontsize=7)
+    fig.suptitle("mean and 95 % interval across seeds (training-time evaluations)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=100)
+    plt.close(fig)
+
+
+def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: dict) -> Path:
+    """A GIF of the first evaluation episode of the row's median seed (by lane metres)."""
+    order = np.argsort([r["summary"]["lane_distance_m"] for r in results])
+    run = runs[int(order[len(order) // 2])]
+    policy = load_policy(resolve_checkpoint(run))
+    env = policy.make_env("rgb_array", protocol["max_episode_steps"])
+    with tempfile.TemporaryDirectory() as tmp:
+        video = EpisodeVideo(tmp, fps=30, gif_frames=150, gif_scale=0.35, gif_every=4)
+        video.gif_path = out_gif
+        try:
+            evaluate(env, policy, 1, protocol["seed"], video.begin)
+        finally:
+            video.close()
+            env.close()
+    return out_gif
+
+
+def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], protocol: dict,
+                 maps: list[str], generalise: list[str], gifs: bool, title: str, notes: str) -> Path:
+    """Evaluate every row's runs, then write out/README.md, curves.png and GIFs."""
+    out.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, list[Path]] = {}
+    for name, folders in rows_cfg.items():
+        present = [runs_root / f for f in folders if (runs_root / f / "checkpoints").is_dir()]
+        if len(present) < len(folders):
+            log.warning("row %s: %d of %d runs found under %s", name, len(present), len(folders), runs_root)
+        if present:
+            rows[name] = present
+    results = {name: [evaluate_run(r, protocol) for r in runs] for name, runs in rows.items()}
+    first = next(iter(rows.values()))[0]
+    env_cfg = json.loads(json.dumps(load_policy(resolve_checkpoint(first)).config["env"]))
+    results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol)]
+    curves(rows, out / "curves.png")
+    parts = [f"# {title}", notes.strip(),
+             f"Protocol: best.pt of each run, {protocol['episodes']} episodes from the seeded starts of "
+             f"seed {protocol['seed']} (the same poses for every row), {protocol['max_episode_steps']} "
+             "steps each. Cells: mean ± 95 % interval across seeds (Student t).",
+             table(results), "![learning curves](curves.png)"]
+    if maps and generalise:
+        for map_name in maps:
+            gen = {name: [evaluate_run(r, protocol, map_name) for r in rows[name]]
+                   for name in generalise if name in rows}
+            gen["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol, map_name)]
+            parts += [f"## Generalisation: {map_name} (trained on the runs' own map)", table(gen)]
+    if gifs:
+        parts.append("## The median seed of each row")
+        for k, (name, runs) in enumerate(rows.items()):
+            gif = median_gif(runs, results[name], out / f"row_{k:02d}.gif", protocol)
+            parts.append(f"**{name}**\n\n![{name}]({gif.name})")
+    return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
