@@ -1,27 +1,11 @@
-"""Collect camera frames for autoencoder pretraining (seed 003, section 3.3.2).
+"""Collect camera frames for autoencoder pretraining: python scripts/collect_frames.py collect.out_dir=DIR.
 
-    python scripts/collect_frames.py collect.out_dir=/work/data/frames
-    python scripts/collect_frames.py collect.out_dir=/work/data/frames \
-        'collect.maps=[large_loop,loop,town,zigzag]' collect.controller_fraction=0.2
-
-Random actions (or, for a fraction of segments, the scripted lane-following
-controller), a teleport to a random drivable pose every `teleport_every` steps,
-shards of uint8 frames with map, pose and lane pose per frame. Shard k is drawn
-from its own generator (seed, k) and every env is reset at its start, so an
-interrupted collection that is run again resumes at the first missing shard and
-ends with the same files as one that never stopped.
+Thin wrapper: the body is driving/commands/collect_frames.py, also run as `duckdrive collect ...`.
 """
 
-import hydra
-from omegaconf import DictConfig
+from driving.commands.collect_frames import collect, main
 
-from driving.training.collect import collect
-
-
-@hydra.main(config_path="../conf", config_name="collect", version_base="1.3")
-def main(cfg: DictConfig) -> None:
-    collect(cfg)
-
+__all__ = ["collect", "main"]  # tests/test_autoencoder.py calls collect through this script
 
 if __name__ == "__main__":
     main()

@@ -1,28 +1,9 @@
 """Pretrain the frame autoencoder: python scripts/pretrain_autoencoder.py pretrain.data_dir=DIR.
 
-Writes into the Hydra run folder: train.jsonl / eval.jsonl (loss per epoch),
-recon/epoch_001.png, epoch_002.png, ... (validation frames over their reconstructions) and
-checkpoints/best.pt (for scripts/train.py obs=encoded obs.checkpoint=...).
+Thin wrapper: the body is driving/commands/pretrain_autoencoder.py, also run as `duckdrive pretrain ...`.
 """
 
-import json
-import logging
-
-import hydra
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig
-
-from autoencoder.pretrain import pretrain
-
-log = logging.getLogger("pretrain")
-
-
-@hydra.main(config_path="../conf", config_name="pretrain", version_base="1.3")
-def main(cfg: DictConfig) -> float:
-    result = pretrain(cfg, HydraConfig.get().runtime.output_dir)
-    log.info("result %s", json.dumps({k: v for k, v in result.items() if k != "history"}))
-    return result["best_val_loss"]
-
+from driving.commands.pretrain_autoencoder import main
 
 if __name__ == "__main__":
     main()

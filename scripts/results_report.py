@@ -1,28 +1,9 @@
-"""The learning results report (docs/results/learning): rows of seeded runs, one protocol.
+"""The learning results report: python scripts/results_report.py runs_root=RUNS out=DIR.
 
-    python scripts/results_report.py runs_root=RUNS out=docs/results/learning
+Thin wrapper: the body is driving/commands/results_report.py, also run as `duckdrive results ...`.
 """
 
-import logging
-from pathlib import Path
-
-import hydra
-from omegaconf import DictConfig, OmegaConf
-
-from driving.analysis.results import write_report
-
-log = logging.getLogger("results_report")
-
-
-@hydra.main(config_path="../conf", config_name="results", version_base="1.3")
-def main(cfg: DictConfig) -> None:
-    rows = OmegaConf.to_container(cfg.rows, resolve=True)
-    path = write_report(Path(cfg.runs_root), Path(cfg.out), rows,
-                        OmegaConf.to_container(cfg.protocol, resolve=True),
-                        list(cfg.generalisation.maps), list(cfg.generalisation.rows),
-                        bool(cfg.gifs), str(cfg.title), str(cfg.notes))
-    log.info("wrote %s", path)
-
+from driving.commands.results_report import main
 
 if __name__ == "__main__":
     main()

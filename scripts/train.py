@@ -1,16 +1,9 @@
-"""Train an agent on any env: python scripts/train.py algo=td3 obs=pixels reward=lane."""
+"""Train an agent on any env: python scripts/train.py algo=td3 obs=pixels reward=lane.
 
-import hydra
-from omegaconf import DictConfig
+Thin wrapper: the body is driving/commands/train.py, also run as `duckdrive train ...`.
+"""
 
-import driving.training.schema  # noqa: F401  (registers the typed config before composing)
-from driving.training.workspace import Workspace
-
-
-@hydra.main(config_path="../conf", config_name="train", version_base="1.3")
-def main(cfg: DictConfig) -> float:
-    return Workspace(cfg).train()
-
+from driving.commands.train import main
 
 if __name__ == "__main__":
     main()

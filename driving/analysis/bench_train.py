@@ -22,15 +22,14 @@ from pathlib import Path
 
 from driving.analysis.machine import loadavg
 
-ROOT = Path(__file__).resolve().parents[2]
-
 
 def _config(overrides: list[str]):
-    from hydra import compose, initialize_config_dir
+    from hydra import compose, initialize_config_module
 
     import driving.training.schema  # noqa: F401
 
-    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+    # conf/ as the package duckdrive_conf: found in a checkout and in an installed wheel.
+    with initialize_config_module("duckdrive_conf", version_base="1.3"):
         return compose("train", overrides=overrides)
 
 

@@ -1,0 +1,42 @@
+"""Benchmarks (speed and memory targets live here, never in timed tests); JSON out.
+
+    duckdrive benchmark env          # env steps/s per backend, size, processes
+    duckdrive benchmark agent        # TD3 updates/s, replay bytes/transition
+    duckdrive benchmark autoencoder  # pretraining images/s, encode frames/s
+    duckdrive benchmark train [autoencoder=AE.pt]  # whole-loop steps/s, sequential vs overlapped
+    duckdrive benchmark env out=docs/benchmarks/env.json
+
+Every figure carries the /proc/loadavg read beside it: this machine is shared.
+Not a Hydra command: `key=value` arguments go to the suite's run() as they are.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+from pathlib import Path
+
+from driving.files import write_text
+
+SUITES = {
+    "env": "driving.analysis.bench_env",
+    "agent": "driving.analysis.bench_agent",
+    "autoencoder": "driving.analysis.bench_autoencoder",
+    "train": "driving.analysis.bench_train",
+}
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] not in SUITES:
+        sys.exit(f"usage: {Path(sys.argv[0]).name} {{{'|'.join(SUITES)}}} [out=PATH]")
+    suite = argv[0]
+    opts = dict(a.split("=", 1) for a in argv[1:] if "=" in a)
+    out = Path(opts.pop("out", f"outputs/benchmarks/{suite}.json"))
+    # A suite imports torch or pybullet: only the one asked for is loaded.
+    mod = importlib.import_module(SUITES[suite])
+    result = mod.run(out) if suite == "agent" else mod.run(**{k: int(v) if v.isdigit() else v for k, v in opts.items()})
+    write_text(out, json.dumps(result, indent=2))
+    print(json.dumps(result, indent=2))
+    print(f"wrote {out}", file=sys.stderr)

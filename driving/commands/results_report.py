@@ -1,0 +1,25 @@
+"""The learning results report (docs/results/learning): rows of seeded runs, one protocol.
+
+    duckdrive results runs_root=RUNS out=docs/results/learning
+"""
+
+import logging
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig, OmegaConf
+
+from driving.analysis.results import write_report
+from driving.commands import CONFIG_PATH
+
+log = logging.getLogger("results_report")
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="results", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    rows = OmegaConf.to_container(cfg.rows, resolve=True)
+    path = write_report(Path(cfg.runs_root), Path(cfg.out), rows,
+                        OmegaConf.to_container(cfg.protocol, resolve=True),
+                        list(cfg.generalisation.maps), list(cfg.generalisation.rows),
+                        bool(cfg.gifs), str(cfg.title), str(cfg.notes))
+    log.info("wrote %s", path)

@@ -1,0 +1,16 @@
+"""Train an agent on any env: `duckdrive train algo=td3 obs=pixels reward=lane`.
+
+The same as `python scripts/train.py ...`; every field is typed in driving/training/schema.py.
+"""
+
+import hydra
+from omegaconf import DictConfig
+
+import driving.training.schema  # noqa: F401  (registers train_schema before Hydra composes)
+from driving.commands import CONFIG_PATH
+from driving.training.workspace import Workspace
+
+
+@hydra.main(config_path=CONFIG_PATH, config_name="train", version_base="1.3")
+def main(cfg: DictConfig) -> float:
+    return Workspace(cfg).train()
