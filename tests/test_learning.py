@@ -130,3 +130,46 @@ def test_tiny_overlapped_training_run_in_spawned_workers(tmp_path):
     assert [r["step"] for r in rows] == sorted(r["step"] for r in rows)
     state = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)
     assert state["step"] == 240 and state["agent"]["num_updates"] > 100
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"dt": 0.0}, "env.dt"), ({"obs_height": 0}, "obs_height"), ({"start_tile": [0, 0]}, "start_tile"),
+    ({"render_mode": "human"}, "headless"),
+])
+def test_bad_lane_env_arguments_fail_at_construction(kwargs, match, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)  # human rendering needs one
+    with pytest.raises(ValueError, match=match):
+        gym.make("duckdrive/LaneFollowing-v0", map="loop", **kwargs)
+
+
+def test_lane_env_refuses_bad_poses_and_calls_out_of_order():
+    env = gym.make("duckdrive/LaneFollowing-v0", map="loop").unwrapped
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.step(np.array([0.5, 0.5], np.float32))
+    env.reset(seed=0)
+    before = (env.state.x, env.state.y)
+    with pytest.raises(ValueError, match="finite"):
+        env.reset(options={"pose": [float("nan"), 0.0, 0.0]})
+    assert (env.state.x, env.state.y) == before
+    env.close()
+    with pytest.raises(RuntimeError, match="after close"):
+        env.reset()
+
+
+def test_symmetric_actions_map_onto_the_wheel_range():
+    env = gym.make("duckdrive/LaneFollowing-v0", map="loop", symmetric_actions=True,
+                   wheel_low=0.25, wheel_high=0.75, observation="state")
+    assert list(env.action_space.low) == [-1, -1] and list(env.action_space.high) == [1, 1]
+    env.reset(seed=0)
+    *_, info = env.step(np.array([-1.0, 1.0], np.float32))
+    assert info["wheels"] == pytest.approx((0.25, 0.75))
+    assert env.metadata["render_fps"] == 30
+    assert "goal_distance" not in info and "ranges" not in info
+    env.close()
+
+
+@pytest.mark.parametrize("kwargs, match", [({"goal_radius": -1}, "goal_radius"),
+                                           ({"goal": [50.0, 0.5]}, "outside")])
+def test_bad_navigation_arguments_fail_at_construction(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("duckdrive/GoalNavigation-v0", **kwargs)

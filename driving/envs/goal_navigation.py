@@ -86,6 +86,7 @@ class GoalNavigationEnv(gym.Env):
     def __init__(
         self,
         map: str | Map | None = None,  # noqa: A002 - the field's name in configs
+        map_strict: bool = False,
         arena_size: tuple[float, float] = (4.0, 4.0),
         walls: bool = True,
         wall_thickness: float = 0.1,
@@ -123,10 +124,14 @@ class GoalNavigationEnv(gym.Env):
             raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
+        if not (math.isfinite(goal_radius) and goal_radius > 0):
+            raise ValueError(f"env.goal_radius: must be > 0 metres, got {goal_radius}")
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"env.dt: must be a positive number of seconds, got {dt}")
         lo, hi = (float(v) for v in goal_distance)
         if not 0 <= lo <= hi:
             raise ValueError(f"env.goal_distance: need 0 <= min <= max, got {goal_distance}")
-        self.map = (map if isinstance(map, Map) else load_map(map) if map is not None
+        self.map = (map if isinstance(map, Map) else load_map(map, strict=map_strict) if map is not None
                     else floor_map(*arena_size))
         self.extent = self.map.extent
         self.obstacle_params = params_from(ObstacleParams, obstacles, "env.obstacles")
@@ -141,6 +146,10 @@ class GoalNavigationEnv(gym.Env):
         self.curriculum_steps, self.curriculum_start = int(curriculum_steps), float(curriculum_start)
         self.start_pose = None if start_pose is None else tuple(float(v) for v in start_pose)
         self.fixed_goal = None if goal is None else tuple(float(v) for v in goal)
+        for name, point in (("goal", self.fixed_goal), ("start_pose", self.start_pose)):
+            if point is not None and not (0 <= point[0] <= self.extent[0] and 0 <= point[1] <= self.extent[1]):
+                raise ValueError(f"env.{name}: {list(point)} lies outside the {self.extent[0]:.2f} x "
+                                 f"{self.extent[1]:.2f} m arena")
         self.start_clearance, self.goal_clearance = float(start_clearance), float(goal_clearance)
         self.include_velocity, self.normalize_obs = bool(include_velocity), bool(normalize_obs)
         self.render_mode = render_mode
@@ -275,7 +284,7 @@ class GoalNavigationEnv(gym.Env):
         self.reward.reset()
         distance, angle = self._goal_polar()
         self._start_goal_distance = distance
-        true_ranges = self.sensor.cast(self.world.client, *start, self.world.offset)
+        true_ranges = self.world.cast(self.sensor, *start)
         self._ranges = self.sensor.add_noise(true_ranges, rng)
         self._last = self._make_state(true_ranges, (0.0, 0.0), (), distance, distance, angle,
                                       False, False)
@@ -322,7 +331,7 @@ class GoalNavigationEnv(gym.Env):
         self.total_steps += 1
         self._path_length += math.hypot(s.x - x0, s.y - y0)
         self._trajectory.append((s.x, s.y))
-        true_ranges = self.sensor.cast(self.world.client, s.x, s.y, s.heading, self.world.offset)
+        true_ranges = self.world.cast(self.sensor, s.x, s.y, s.heading)
         self._ranges = self.sensor.add_noise(true_ranges, self.np_random)
         collided = self.footprint_collides(s.x, s.y, s.heading) or (
             self.collision_distance is not None and float(true_ranges.min()) < self.collision_distance)

@@ -9,6 +9,7 @@ registration's TimeLimit (500 steps).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import fields, replace
 from typing import Any
 
@@ -51,11 +52,12 @@ SAFETY_RAD_MULT = 1.8  # gym-duckietown's safety-circle multiplier
 class LaneFollowingEnv(gym.Env):
     """Follow the right lane of a Duckietown-style map from the forward camera."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
 
     def __init__(
         self,
         map: str | Map = "loop",  # noqa: A002 - the field's name in configs
+        map_strict: bool = False,
         reward: Any = None,
         reward_kwargs: dict | None = None,
         observation: str = "pixels",
@@ -86,10 +88,10 @@ class LaneFollowingEnv(gym.Env):
             raise ValueError(f"env.frame_skip: must be >= 1, got {frame_skip}")
         if observation not in OBSERVATIONS:
             raise ValueError(f"env.observation: {observation!r} is not one of {OBSERVATIONS}")
-        if render_mode == "human":
-            raise ValueError("render_mode='human' is not supported: duckdrive renders headless. Use "
-                             "render_mode='rgb_array' (env.render() returns camera | top-down) and "
-                             "scripts/render_video.py for videos")
+        if render_mode == "human" and not os.environ.get("DISPLAY"):
+            raise ValueError("render_mode='human' needs a display (an OpenCV window) and DISPLAY is not "
+                             "set: this machine is headless. Use render_mode='rgb_array' (env.render() "
+                             "returns camera | top-down) and scripts/render_video.py for videos")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
         if not (math.isfinite(dt) and dt > 0):
@@ -97,7 +99,7 @@ class LaneFollowingEnv(gym.Env):
         if int(obs_height) < 8 or int(obs_width) < 8:
             raise ValueError(f"env.obs_height/obs_width: need at least 8 x 8 pixels, got "
                              f"{obs_height} x {obs_width}")
-        self.map = map if isinstance(map, Map) else load_map(map)
+        self.map = map if isinstance(map, Map) else load_map(map, strict=map_strict)
         self.geometry = geometry(self.map)
         self.reward = make_reward(reward, reward_kwargs, default="lane")
         self.observation = observation
@@ -135,7 +137,7 @@ class LaneFollowingEnv(gym.Env):
         self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height)
         # As gym-duckietown: only objects whose footprint reaches a drivable
         # tile can be hit or crowd the robot (a house in a grass block cannot).
-        objs = [o for o in self.map.objects if o.collidable and o.static and self._on_drivable(o)]
+        objs = [o for o in self.map.objects if o.collidable and o.static and self.map.reaches_drivable(o)]
         self._obj_boxes = [np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint)) for o in objs]
         self._obj_centres = np.array([[o.x, o.y] for o in objs]).reshape(-1, 2)
         self._obj_radii = np.array([SAFETY_RAD_MULT * max(o.footprint) / 2 for o in objs])
@@ -166,16 +168,6 @@ class LaneFollowingEnv(gym.Env):
         if not self.geometry.on_road((x, y)):
             raise ValueError(f"reset pose ({x:.3f}, {y:.3f}) is off the road of map {self.map.path}")
         return x, y, heading
-
-    def _on_drivable(self, o) -> bool:
-        box = np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint))
-        centre = box.mean(axis=0)
-        samples = np.concatenate([box, (box + np.roll(box, 1, axis=0)) / 2, centre[None]])
-        for x, y in samples:
-            key = self.map.tile_at(float(x), float(y))
-            if key is not None and self.map.tile(*key).drivable:
-                return True
-        return False
 
     # -- poses -----------------------------------------------------------------
     def sample_pose(self, rng: np.random.Generator | None = None) -> tuple[float, float, float]:
@@ -358,8 +350,15 @@ class LaneFollowingEnv(gym.Env):
         return draw.image
 
     def render(self):
+        if self.render_mode == "human":
+            cv2.imshow("duckdrive", cv2.cvtColor(self._frame(), cv2.COLOR_RGB2BGR))
+            cv2.waitKey(1)
+            return None
         if self.render_mode != "rgb_array":
             return None
+        return self._frame()
+
+    def _frame(self) -> np.ndarray:
         cam = self.camera_image()
         h = 240
         cam = cv2.resize(cam, (int(round(cam.shape[1] * h / cam.shape[0])), h), interpolation=cv2.INTER_NEAREST)
