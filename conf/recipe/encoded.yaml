@@ -11,3 +11,6 @@ defaults:
 eval:
   episodes: 5
   final_episodes: 0
+
+train:
+  total_steps: 15000     # this CPU's equal budget for the encoded rows (about 13 min each here)

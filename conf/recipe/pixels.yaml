@@ -17,6 +17,7 @@ algo:
 replay:
   capacity: 50000
 train:
+  total_steps: 15000     # the encoded rows' budget
   updates_per_step: 0.5
 eval:
   episodes: 5
