@@ -93,6 +93,21 @@ def _pick(n: int, count: int, seed: int) -> torch.Tensor:
     return torch.from_numpy(np.sort(np.random.default_rng(seed).choice(n, min(n, count), replace=False)))
 
 
+def train_epoch(model, optimizer, frames_all, bar, device, bf16: bool, channels_last: bool
+                ) -> tuple[float, int, float]:
+    """One pass over the batches `bar` yields: (mean train MSE, images seen, seconds)."""
+    model.train()
+    started, seen, loss_sum = time.perf_counter(), 0, 0.0
+    for idx in bar:
+        frames = frames_all[idx].to(device, non_blocking=True)
+        loss = train_step(model, optimizer, frames, bf16, channels_last)
+        seen += len(idx)
+        loss_sum += loss * len(idx)
+        bar.set_postfix(loss=f"{loss:.5f}", img_s=f"{seen / (time.perf_counter() - started):.0f}")
+    bar.close()
+    return loss_sum / max(seen, 1), seen, time.perf_counter() - started
+
+
 def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
     """Train on cfg.pretrain.data_dir; return the per-epoch losses and the best checkpoint."""
     p = cfg.pretrain
@@ -124,21 +139,11 @@ def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
     best = math.inf
     with logging_redirect_tqdm():
         for epoch in range(1, epochs + 1):
-            model.train()
-            started, seen, loss_sum = time.perf_counter(), 0, 0.0
             bar = tqdm(batches(len(train_set), batch_size, generator, drop_last=len(train_set) > batch_size),
                        total=len(train_set) // batch_size or 1, desc=f"epoch {epoch}/{epochs}",
                        unit="batch", disable=not p.progress, leave=False)
-            for idx in bar:
-                frames = train_set.frames[idx].to(device, non_blocking=True)
-                loss = train_step(model, optimizer, frames, bf16, channels_last)
-                seen += len(idx)
-                loss_sum += loss * len(idx)
-                rate = seen / (time.perf_counter() - started)
-                bar.set_postfix(loss=f"{loss:.5f}", img_s=f"{rate:.0f}")
-            bar.close()
-            train_time = time.perf_counter() - started
-            train_loss = loss_sum / max(seen, 1)
+            train_loss, seen, train_time = train_epoch(model, optimizer, train_set.frames, bar, device,
+                                                       bf16, channels_last)
             val_loss = evaluate(model, val_set.frames, int(p.eval_batch_size), device, bf16,
                                 channels_last)
             record = {"epoch": epoch, "loss": train_loss, "val_loss": val_loss,

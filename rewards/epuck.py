@@ -158,6 +158,9 @@ def epuck_reward(
 ) -> Reward:
     """Seed 001's table as a weighted sum; the weights are the table's magnitudes.
 
+    Long for a reason: one keyword per row and threshold of the seed's reward table
+    (18 lines of signature), then one term and one weight per row, read side by side.
+
     Term keys: target, timeout, spin, receding, sensor_near, sensor_far, time, collision.
     """
     if step_limit <= 0:

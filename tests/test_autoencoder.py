@@ -249,7 +249,7 @@ def test_tiny_encoded_training_ddpg(tmp_path):
 
     ckpt = save_model(tmp_path / "ae.pt")
     ws = Workspace(encoded_env_cfg(ckpt, "algo=ddpg", *TINY_TRAIN), run_dir=tmp_path / "run")
-    assert ws.cfg.algo.obs_kind == "vector" and list(ws.cfg.algo.obs_shape) == [64]
+    assert ws.config["algo"]["obs_kind"] == "vector" and ws.config["algo"]["obs_shape"] == [64]
     widths = [m.out_features for m in ws.agent.actor.modules() if isinstance(m, torch.nn.Linear)]
     assert widths[:2] == [400, 300]
     assert not any(isinstance(m, torch.nn.Conv2d) for m in ws.agent.actor.modules())

@@ -119,18 +119,11 @@ class GoalNavigationEnv(gym.Env):
         max_steps: int = 500,
         render_mode: str | None = None,
     ):
+        """Long for a reason: gym.make passes the env's config as flat keyword arguments (the
+        36-line signature, each documented in conf/env/goal_navigation.yaml); the body only
+        checks and stores them, building the arena and ray world through arena.py and sim/."""
         super().__init__()
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
-        if not (math.isfinite(goal_radius) and goal_radius > 0):
-            raise ValueError(f"env.goal_radius: must be > 0 metres, got {goal_radius}")
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"env.dt: must be a positive number of seconds, got {dt}")
-        lo, hi = (float(v) for v in goal_distance)
-        if not 0 <= lo <= hi:
-            raise ValueError(f"env.goal_distance: need 0 <= min <= max, got {goal_distance}")
+        lo, hi = self._check_arguments(action_mode, render_mode, goal_radius, dt, goal_distance)
         self.map = (map if isinstance(map, Map) else load_map(map, strict=map_strict) if map is not None
                     else floor_map(*arena_size))
         self.extent = self.map.extent
@@ -146,10 +139,7 @@ class GoalNavigationEnv(gym.Env):
         self.curriculum_steps, self.curriculum_start = int(curriculum_steps), float(curriculum_start)
         self.start_pose = None if start_pose is None else tuple(float(v) for v in start_pose)
         self.fixed_goal = None if goal is None else tuple(float(v) for v in goal)
-        for name, point in (("goal", self.fixed_goal), ("start_pose", self.start_pose)):
-            if point is not None and not (0 <= point[0] <= self.extent[0] and 0 <= point[1] <= self.extent[1]):
-                raise ValueError(f"env.{name}: {list(point)} lies outside the {self.extent[0]:.2f} x "
-                                 f"{self.extent[1]:.2f} m arena")
+        self._check_inside(("goal", self.fixed_goal), ("start_pose", self.start_pose))
         self.start_clearance, self.goal_clearance = float(start_clearance), float(goal_clearance)
         self.include_velocity, self.normalize_obs = bool(include_velocity), bool(normalize_obs)
         self.render_mode = render_mode
@@ -164,17 +154,7 @@ class GoalNavigationEnv(gym.Env):
         self.diagonal = math.hypot(w, h)
 
         self.camera = bool(camera)
-        self.scene = None
-        if self.camera:
-            from driving.sim.camera import CameraParams
-            from driving.sim.scene import RenderParams, Scene
-
-            self.scene = Scene(self.map, params_from(RenderParams, render, "env.render"),
-                               params_from(CameraParams, camera_params, "env.camera_params"),
-                               obs_width, obs_height)
-            self.world = RayWorld(self.scene.client, self.scene.offset)
-        else:
-            self.world = RayWorld()
+        self._build_world(render, camera_params, obs_width, obs_height)
 
         self._build_spaces(obs_height, obs_width)
         self._fixed_obstacles: tuple[Solid, ...] | None = None
@@ -194,6 +174,42 @@ class GoalNavigationEnv(gym.Env):
         self._trajectory: list[tuple[float, float]] = []
         self._ranges = np.full(self.sensor.num_sectors, self.sensor.max_range)
         self._last: StepState | None = None
+
+    def _check_arguments(self, action_mode, render_mode, goal_radius, dt, goal_distance
+                         ) -> tuple[float, float]:
+        """Bad arguments fail here, naming the field; returns the goal distance range."""
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
+        if not (math.isfinite(goal_radius) and goal_radius > 0):
+            raise ValueError(f"env.goal_radius: must be > 0 metres, got {goal_radius}")
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"env.dt: must be a positive number of seconds, got {dt}")
+        lo, hi = (float(v) for v in goal_distance)
+        if not 0 <= lo <= hi:
+            raise ValueError(f"env.goal_distance: need 0 <= min <= max, got {goal_distance}")
+        return lo, hi
+
+    def _check_inside(self, *points) -> None:
+        w, h = self.extent
+        for name, point in points:
+            if point is not None and not (0 <= point[0] <= w and 0 <= point[1] <= h):
+                raise ValueError(f"env.{name}: {list(point)} lies outside the {w:.2f} x {h:.2f} m arena")
+
+    def _build_world(self, render, camera_params, obs_width: int, obs_height: int) -> None:
+        """The ray world, and with camera=true the scene it joins (its solids show in that camera)."""
+        self.scene = None
+        if not self.camera:
+            self.world = RayWorld()
+            return
+        from driving.sim.camera import CameraParams
+        from driving.sim.scene import RenderParams, Scene
+
+        self.scene = Scene(self.map, params_from(RenderParams, render, "env.render"),
+                           params_from(CameraParams, camera_params, "env.camera_params"),
+                           obs_width, obs_height)
+        self.world = RayWorld(self.scene.client, self.scene.offset)
 
     # -- spaces -------------------------------------------------------------------------------
     def _build_spaces(self, obs_height: int, obs_width: int) -> None:

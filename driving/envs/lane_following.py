@@ -80,6 +80,40 @@ class LaneFollowingEnv(gym.Env):
         render_mode: str | None = None,
     ):
         super().__init__()
+        self._check_arguments(action_mode, wheel_low, wheel_high, frame_skip, observation,
+                              render_mode, dt, obs_height, obs_width)
+        self.map = map if isinstance(map, Map) else load_map(map, strict=map_strict)
+        self.geometry = geometry(self.map)
+        self.reward = make_reward(reward, reward_kwargs, default="lane")
+        self.observation = observation
+        self.render_mode = render_mode
+        self.action_mode = action_mode
+        self.max_omega = float(max_omega)
+        self.dt, self.frame_skip = float(dt), int(frame_skip)
+        self.start_tile = self._checked_start_tile(start_tile)
+        self.start_pose = tuple(start_pose) if start_pose is not None else None
+        self.start_lateral = float(start_lateral)
+        self.start_angle = math.radians(start_angle_deg)
+        self.render_params = params_from(RenderParams, render, "env.render")
+        self.camera = params_from(CameraParams, camera, "env.camera")
+        self.robot = params_from(RobotParams, robot, "env.robot")
+        self._build_spaces(observation, obs_height, obs_width, action_mode, wheel_low, wheel_high,
+                           symmetric_actions)
+        # Videos play at simulated speed: one env step lasts dt * frame_skip.
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self.dt * self.frame_skip)))}
+        self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height)
+        self._index_obstacles()
+        self.state = RobotState()
+        self._steps = 0
+        self._progress = 0.0
+        self._tile: tuple[int, int] | None = None
+        self._trajectory: list[tuple[float, float]] = []
+        self._last: StepState | None = None
+        self._topdown_base: np.ndarray | None = None
+
+    def _check_arguments(self, action_mode, wheel_low, wheel_high, frame_skip, observation,
+                         render_mode, dt, obs_height, obs_width) -> None:
+        """Bad arguments fail here, before any world is built, naming the field."""
         if action_mode not in ACTION_MODES:
             raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
         if not (-1.0 <= wheel_low < wheel_high <= 1.0):
@@ -99,21 +133,9 @@ class LaneFollowingEnv(gym.Env):
         if int(obs_height) < 8 or int(obs_width) < 8:
             raise ValueError(f"env.obs_height/obs_width: need at least 8 x 8 pixels, got "
                              f"{obs_height} x {obs_width}")
-        self.map = map if isinstance(map, Map) else load_map(map, strict=map_strict)
-        self.geometry = geometry(self.map)
-        self.reward = make_reward(reward, reward_kwargs, default="lane")
-        self.observation = observation
-        self.render_mode = render_mode
-        self.action_mode = action_mode
-        self.max_omega = float(max_omega)
-        self.dt, self.frame_skip = float(dt), int(frame_skip)
-        self.start_tile = self._checked_start_tile(start_tile)
-        self.start_pose = tuple(start_pose) if start_pose is not None else None
-        self.start_lateral = float(start_lateral)
-        self.start_angle = math.radians(start_angle_deg)
-        self.render_params = params_from(RenderParams, render, "env.render")
-        self.camera = params_from(CameraParams, camera, "env.camera")
-        self.robot = params_from(RobotParams, robot, "env.robot")
+
+    def _build_spaces(self, observation, obs_height, obs_width, action_mode, wheel_low, wheel_high,
+                      symmetric_actions) -> None:
         if observation == "state":
             # The control that separates RL from perception: what the PD expert reads.
             self.observation_space = spaces.Box(-np.inf, np.inf, (len(STATE_FIELDS),), np.float32)
@@ -132,9 +154,8 @@ class LaneFollowingEnv(gym.Env):
             self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         else:
             self.action_space = spaces.Box(self.command_low, self.command_high, dtype=np.float32)
-        # Videos play at simulated speed: one env step lasts dt * frame_skip.
-        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self.dt * self.frame_skip)))}
-        self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height)
+
+    def _index_obstacles(self) -> None:
         # As gym-duckietown: only objects whose footprint reaches a drivable
         # tile can be hit or crowd the robot (a house in a grass block cannot).
         objs = [o for o in self.map.objects if o.collidable and o.static and self.map.reaches_drivable(o)]
@@ -142,13 +163,6 @@ class LaneFollowingEnv(gym.Env):
         self._obj_centres = np.array([[o.x, o.y] for o in objs]).reshape(-1, 2)
         self._obj_radii = np.array([SAFETY_RAD_MULT * max(o.footprint) / 2 for o in objs])
         self._agent_radius = SAFETY_RAD_MULT * max(self.robot.length, self.robot.width) / 2
-        self.state = RobotState()
-        self._steps = 0
-        self._progress = 0.0
-        self._tile: tuple[int, int] | None = None
-        self._trajectory: list[tuple[float, float]] = []
-        self._last: StepState | None = None
-        self._topdown_base: np.ndarray | None = None
 
     def _checked_start_tile(self, start_tile) -> tuple[int, int] | None:
         if start_tile is None:
