@@ -114,3 +114,15 @@ def read_jsonl(path: str | os.PathLike) -> list[dict[str, Any]]:
             log.warning("%s: line %d is torn (%s), likely a crash mid-write: left out",
                         path, n, why)
     return records
+
+
+def available_memory() -> int:
+    """Bytes the kernel says a new allocation can use (MemAvailable; free pages elsewhere)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")

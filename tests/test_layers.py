@@ -20,7 +20,7 @@ LAYERS = [
     ("driving.sim",),
     ("driving.envs", "driving.agents", "driving.experts"),
     ("driving.training", "autoencoder.pretrain"),
-    ("driving.analysis",),
+    ("driving.analysis", "driving.commands", "driving.cli", "driving.__main__"),
 ]
 INDEPENDENT = [("driving.envs", "driving.agents"), ("driving.experts", "driving.agents"),
                ("rewards", "autoencoder.model"), ("rewards", "autoencoder.data")]

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from driving.files import available_memory
 from driving.world.lanes import EDGE_NORMAL, INTERSECTIONS, OPENINGS
 from driving.world.map import Map, MapError, Tile
 
@@ -151,18 +152,6 @@ def _paint_intersection(p: _Painter, kind: str) -> None:
             p.polyline(stub, WHITE, WHITE_WIDTH)
 
 
-def _available_memory() -> int | None:
-    """MemAvailable in bytes (Linux), or None where the kernel does not say."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        return None
-    return None
-
-
 def texture_side(m: Map, px_per_tile: int, margin_tiles: int = MARGIN_TILES) -> int:
     """Texels per side of the map's square ground texture."""
     return (max(m.width, m.height) + 2 * margin_tiles) * px_per_tile
@@ -184,7 +173,7 @@ def check_ground_texture(m: Map, px_per_tile: int, margin_tiles: int = MARGIN_TI
             f"with margins x render.px_per_tile={px_per_tile}), over the GL limit of "
             f"{GL_MAX_TEXTURE_SIZE} texels; set render.px_per_tile <= {GL_MAX_TEXTURE_SIZE // side_tiles}")
     need = size * size * PEAK_BYTES_PER_TEXEL
-    available = _available_memory() if available is None else available
+    available = available_memory() if available is None else available
     if available is not None and need > available:
         fits = int(px_per_tile * math.sqrt(available / need))
         raise MapError(

@@ -15,11 +15,12 @@ needs before it allocates, and refuses a size that will not fit.
 from __future__ import annotations
 
 import logging
-import os
 from typing import Any, NamedTuple
 
 import numpy as np
 import torch
+
+from driving.files import available_memory
 
 log = logging.getLogger(__name__)
 
@@ -30,18 +31,6 @@ class Batch(NamedTuple):
     reward: np.ndarray
     next_obs: np.ndarray
     terminated: np.ndarray
-
-
-def available_memory() -> int:
-    """Bytes the kernel says a new allocation can use (MemAvailable)."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES")
 
 
 def _obs_dtype(obs_dtype: Any) -> np.dtype:
