@@ -173,3 +173,43 @@ def test_symmetric_actions_map_onto_the_wheel_range():
 def test_bad_navigation_arguments_fail_at_construction(kwargs, match):
     with pytest.raises(ValueError, match=match):
         gym.make("duckdrive/GoalNavigation-v0", **kwargs)
+
+
+def test_cuda_batches_go_through_pinned_memory_without_blocking(monkeypatch):
+    from driving.agents import device as dev
+
+    calls = []
+    monkeypatch.setattr(torch.Tensor, "pin_memory", lambda self: calls.append("pin") or self)
+    real_to = torch.Tensor.to
+
+    def fake_to(self, *args, **kwargs):
+        if args and isinstance(args[0], torch.device):
+            calls.append(("to", args[0].type, kwargs.get("non_blocking")))
+            return self
+        return real_to(self, *args, **kwargs)
+
+    monkeypatch.setattr(torch.Tensor, "to", fake_to)
+    dev.to_device(np.zeros((4, 3), np.uint8), torch.device("cuda"))
+    assert calls == ["pin", ("to", "cuda", True)]
+
+
+def test_cpu_batches_view_the_numpy_array_and_metrics_are_floats():
+    from driving.agents import device as dev
+
+    array = np.arange(6, dtype=np.float32)
+    assert np.shares_memory(dev.to_device(array, torch.device("cpu")).numpy(), array)
+    metrics = {"critic_loss": torch.tensor(1.5), "q": torch.tensor(-2.0)}
+    assert dev.metrics_out(metrics, torch.device("cpu")) == {"critic_loss": 1.5, "q": -2.0}
+    on_gpu = dev.metrics_out(metrics, torch.device("cuda"))
+    assert all(isinstance(v, torch.Tensor) for v in on_gpu.values())  # no host read
+
+
+def test_loop_averages_device_tensor_metrics_only_when_logging():
+    from driving.training.workspace import _Averages
+
+    averages = _Averages()
+    for value in (1.0, 3.0):
+        averages.add({"critic_loss": torch.tensor(value)})
+    averages.add({"critic_loss": torch.tensor(5.0), "actor_loss": torch.tensor(2.0)})
+    means = averages.means()
+    assert means["critic_loss"] == pytest.approx(3.0) and means["actor_loss"] == pytest.approx(2.0)

@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from driving.agents.device import metrics_out, to_device
 from driving.agents.networks import build_networks
 
 
@@ -129,14 +130,14 @@ class DDPGAgent:
             next_q = self.critic_target(next_features, next_action).min(dim=0).values
         return reward + self.discount * (1.0 - terminated) * next_q.float()
 
-    def update(self, batch: Batch) -> dict[str, float]:
+    def update(self, batch: Batch) -> dict[str, float | torch.Tensor]:
+        """One critic step (and every policy_delay-th an actor and target step); metrics are
+        floats on the CPU and 0-d tensors on a GPU (device.metrics_out: no host sync)."""
         self._train_mode(True)
-        obs = torch.as_tensor(batch.obs, device=self.device)
-        next_obs = torch.as_tensor(batch.next_obs, device=self.device)
-        action = (torch.as_tensor(batch.action, device=self.device) - self._action_mid) / self._action_scale
-        reward = torch.as_tensor(batch.reward, device=self.device, dtype=torch.float32).view(-1, 1)
-        terminated = torch.as_tensor(batch.terminated, device=self.device,
-                                     dtype=torch.float32).view(-1, 1)
+        obs, next_obs = to_device(batch.obs, self.device), to_device(batch.next_obs, self.device)
+        action = (to_device(batch.action, self.device) - self._action_mid) / self._action_scale
+        reward = to_device(batch.reward, self.device, torch.float32).view(-1, 1)
+        terminated = to_device(batch.terminated, self.device, torch.float32).view(-1, 1)
         target_q = self.target_q(reward, next_obs, terminated)
 
         with self._autocast():
@@ -165,8 +166,7 @@ class DDPGAgent:
             self.actor_opt.step()
             self._soft_update()
             metrics["actor_loss"] = actor_loss.detach()
-        # One host sync for all metrics.
-        return dict(zip(metrics, torch.stack(list(metrics.values())).tolist(), strict=True))
+        return metrics_out(metrics, self.device)
 
     @torch.no_grad()
     def _soft_update(self) -> None:

@@ -343,7 +343,7 @@ class _Averages:
     it is averaged over the updates that produced it, not over all)."""
 
     def __init__(self) -> None:
-        self.sums: dict[str, float] = defaultdict(float)
+        self.sums: dict[str, Any] = defaultdict(float)
         self.counts: dict[str, int] = defaultdict(int)
         self.updates, self.time = 0, 0.0
 
@@ -354,7 +354,8 @@ class _Averages:
             self.counts[key] += 1
 
     def means(self) -> dict[str, Any]:
-        out: dict[str, Any] = {key: self.sums[key] / self.counts[key] for key in self.sums}
+        # float(): on a GPU the sums are device tensors, read here, once per logged episode.
+        out: dict[str, Any] = {key: float(self.sums[key]) / self.counts[key] for key in self.sums}
         out["updates_per_s"] = self.updates / self.time if self.time else math.nan
         return out
 
