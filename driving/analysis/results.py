@@ -144,7 +144,8 @@ def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: d
 
 
 def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], protocol: dict,
-                 maps: list[str], generalise: list[str], gifs: bool, title: str, notes: str) -> Path:
+                 maps: list[str], generalise: list[str], gifs: bool, title: str, notes: str,
+                 generalise_episodes: int | None = None) -> Path:
     """Evaluate every row's runs, then write out/README.md, curves.png and GIFs."""
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[Path]] = {}
@@ -165,11 +166,14 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
              "steps each. Cells: mean ± 95 % interval across seeds (Student t).",
              table(results), "![learning curves](curves.png)"]
     if maps and generalise:
+        away = {**protocol, "episodes": int(generalise_episodes or protocol["episodes"])}
+        parts.append(f"## Generalisation: the same agents, unchanged, on other maps\n\n"
+                     f"{away['episodes']} seeded episodes per map, otherwise the protocol above.")
         for map_name in maps:
-            gen = {name: [evaluate_run(r, protocol, map_name) for r in rows[name]]
+            gen = {name: [evaluate_run(r, away, map_name) for r in rows[name]]
                    for name in generalise if name in rows}
-            gen["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol, map_name)]
-            parts += [f"## Generalisation: {map_name} (trained on the runs' own map)", table(gen)]
+            gen["PD expert (reference)"] = [evaluate_expert(env_cfg, away, map_name)]
+            parts += [f"### {map_name}", table(gen)]
     if gifs:
         parts.append("## The median seed of each row")
         for k, (name, runs) in enumerate(rows.items()):

@@ -21,5 +21,6 @@ def main(cfg: DictConfig) -> None:
     path = write_report(Path(cfg.runs_root), Path(cfg.out), rows,
                         OmegaConf.to_container(cfg.protocol, resolve=True),
                         list(cfg.generalisation.maps), list(cfg.generalisation.rows),
-                        bool(cfg.gifs), str(cfg.title), str(cfg.notes))
+                        bool(cfg.gifs), str(cfg.title), str(cfg.notes),
+                        cfg.generalisation.get("episodes"))
     log.info("wrote %s", path)
