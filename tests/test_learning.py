@@ -213,3 +213,13 @@ def test_loop_averages_device_tensor_metrics_only_when_logging():
     averages.add({"critic_loss": torch.tensor(5.0), "actor_loss": torch.tensor(2.0)})
     means = averages.means()
     assert means["critic_loss"] == pytest.approx(3.0) and means["actor_loss"] == pytest.approx(2.0)
+
+
+def test_ddpg_presets_stay_ddpg_and_td3_presets_get_td3s_fixes():
+    for name in ("algo=ddpg", "algo=ddpg_modified", "+experiment=paper_ddpg_baseline"):
+        cfg = config(name)
+        assert cfg.algo._target_.endswith("DDPGAgent")
+        assert cfg.algo.policy_noise == 0.0 and cfg.algo.policy_delay == 1, name
+    for name in ("algo=td3", "algo=td3_modified", "+recipe=state"):
+        cfg = config(name)
+        assert (cfg.algo.policy_noise, cfg.algo.noise_clip, cfg.algo.policy_delay) == (0.2, 0.5, 2), name

@@ -140,12 +140,13 @@ class AlgoConfig:
     """bf16 autocast (CPU with AMX, or GPU)."""
     channels_last: bool = False
     """channels_last convolutions."""
-    policy_noise: float = 0.2
-    """TD3: std of the target policy smoothing noise."""
+    # Neutral defaults (plain DDPG); algo/td3.yaml sets TD3's 0.2 / 0.5 / 2.
+    policy_noise: float = 0.0
+    """TD3: std of the target policy smoothing noise (0: none, DDPG)."""
     noise_clip: float = 0.5
     """TD3: clip of that noise."""
-    policy_delay: int = 2
-    """TD3: critic updates per actor and target update."""
+    policy_delay: int = 1
+    """TD3: critic updates per actor and target update (1: every update, DDPG)."""
 
 
 @dataclass
