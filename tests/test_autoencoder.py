@@ -268,3 +268,22 @@ def test_tiny_encoded_training_td3_from_the_command_line(tmp_path):
     state = torch.load(run_dir / "checkpoints" / "latest.pt", weights_only=True)
     assert state["step"] == 60 and state["config"]["algo"]["obs_shape"] == [64]
     assert state["config"]["algo"]["_target_"].endswith("TD3Agent")
+
+
+def test_an_encoded_run_folder_is_self_contained_and_movable(tmp_path):
+    import shutil
+
+    from driving.training.factory import load_policy, make_env_from_run
+    from driving.training.workspace import Workspace
+
+    ckpt = save_model(tmp_path / "ae.pt")
+    Workspace(encoded_env_cfg(ckpt, "algo=td3", *TINY_TRAIN), run_dir=tmp_path / "run").train()
+    assert (tmp_path / "run" / "autoencoder.pt").read_bytes() == Path(ckpt).read_bytes()
+    moved = tmp_path / "elsewhere"
+    shutil.move(tmp_path / "run", moved)
+    Path(ckpt).unlink()  # the original encoder is gone: the run uses its own copy
+    env = make_env_from_run(moved)
+    policy = load_policy(moved)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (64,) and env.action_space.contains(policy.act(obs))
+    env.close()

@@ -22,6 +22,17 @@ from driving.agents.networks import obs_kind
 
 log = logging.getLogger(__name__)
 OBS_KINDS = ("pixels", "encoded", "vector", "state")
+AUTOENCODER_COPY = "autoencoder.pt"
+"""An encoded run's copy of its frozen encoder, in the run folder (the run is self-contained)."""
+
+
+def run_obs(config: dict, run_dir: Path) -> dict:
+    """A saved run's obs node, its encoder pointing at the run folder's own copy when it has one."""
+    obs = dict(config.get("obs") or {})
+    copy = run_dir / AUTOENCODER_COPY
+    if obs.get("kind") == "encoded" and copy.is_file():
+        obs["checkpoint"] = str(copy)
+    return obs
 
 
 def plain(node: Any) -> dict:
@@ -128,7 +139,8 @@ class LoadedPolicy:
         env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
         if max_episode_steps is not None:
             env_cfg["max_episode_steps"] = int(max_episode_steps)
-        return make_env(env_cfg, self.config.get("reward"), self.config.get("obs"), render_mode)
+        return make_env(env_cfg, self.config.get("reward"),
+                        run_obs(self.config, self.checkpoint.parent.parent), render_mode)
 
 
 def resolve_checkpoint(path: str | Path, name: str = "best.pt") -> Path:
@@ -161,8 +173,8 @@ def make_env_from_run(run_dir: str | Path, render_mode: str | None = None, **env
     """Exactly the env a run trained on (map, reward, observation, encoder), from its checkpoint."""
     from driving import checkpoint
 
-    state = checkpoint.load(resolve_checkpoint(run_dir))
-    config = state["config"]
+    path = resolve_checkpoint(run_dir)
+    config = checkpoint.load(path)["config"]
     env_cfg = dict(config["env"])
     env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
-    return make_env(env_cfg, config.get("reward"), config.get("obs"), render_mode)
+    return make_env(env_cfg, config.get("reward"), run_obs(config, path.parent.parent), render_mode)

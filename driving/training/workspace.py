@@ -41,7 +41,7 @@ from driving.agents.networks import obs_kind
 from driving.files import write_text
 from driving.training import schema
 from driving.training.collector import Collector
-from driving.training.factory import make_agent, make_env
+from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
 from driving.training.logger import Logger
 from driving.training.metrics import EVAL_SEED_OFFSET, metrics_for
 from driving.training.replay import VectorReplay
@@ -63,6 +63,21 @@ def set_global_state(seed: int, num_threads: int) -> None:
     random.seed(seed)
     np.random.seed(seed)
     torch.manual_seed(seed)
+
+
+def copy_autoencoder(checkpoint_path: str, run_dir: Path) -> str:
+    """Copy the frozen encoder's checkpoint into the run folder (autoencoder.pt), so the run is
+    self-contained and movable; return its sha256, which the saved config records."""
+    import hashlib
+    import shutil
+
+    source, copy = Path(checkpoint_path), run_dir / AUTOENCODER_COPY
+    digest = hashlib.sha256(source.read_bytes()).hexdigest()
+    if not copy.exists() or hashlib.sha256(copy.read_bytes()).hexdigest() != digest:
+        tmp = copy.with_suffix(".tmp")
+        shutil.copyfile(source, tmp)
+        os.replace(tmp, copy)
+    return digest
 
 
 def exploration_at(step: int, start: float, final: float | None, decay_steps: int) -> float:
@@ -101,6 +116,8 @@ class Workspace:
         self.config["algo"].update(
             obs_shape=list(obs_space.shape), obs_kind=obs_kind(obs_space.shape, obs_space.dtype),
             action_low=self.agent.action_low.tolist(), action_high=self.agent.action_high.tolist())
+        if cfg.obs.kind == "encoded":
+            self.config["obs"]["sha256"] = copy_autoencoder(cfg.obs.checkpoint, self.run_dir)
         self.replay = VectorReplay(t.num_envs, obs_space.shape, obs_space.dtype, action_space.shape[0],
                                    cfg.replay.capacity, seed=cfg.seed)
         self.eval_metrics = metrics_for(self.eval_env)
