@@ -2,8 +2,14 @@
 
 The env owns the world (map, lane geometry, robot, camera, collisions) and
 hands a StepState to a reward object it is given; it defines no reward itself.
-`terminated` on collision or leaving the road; `truncated` comes from the
-registration's TimeLimit (500 steps).
+`terminated` on collision (with a standing or a moving object) or leaving the
+road; `truncated` comes from the registration's TimeLimit (500 steps).
+
+Sim-to-real knobs, each off (or ideal) by default: `randomize` (domain
+randomisation, envs/randomization.py), `camera.lens` (a distorting lens,
+sim/lens.py), `actuation` (delay, trim, gain, noise, envs/actuation.py);
+`movers` makes a map's `static: false` duckies and duckiebots move
+(envs/movers.py), and `optional_objects` keeps the objects a map marks optional.
 """
 
 from __future__ import annotations
@@ -18,9 +24,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from driving.envs.actuation import ActuationParams, Actuator
+from driving.envs.movers import MoverParams, Movers
 from driving.envs.params import checked_action, params_from
+from driving.envs.randomization import ImageKnobs, RandomizeParams, draw_appearance
 from driving.sim.camera import CameraParams
 from driving.sim.collision import boxes_overlap, proximity_penalty
+from driving.sim.lens import Lens, LensParams
 from driving.sim.robot import (
     RobotParams,
     RobotState,
@@ -77,12 +87,18 @@ class LaneFollowingEnv(gym.Env):
         render: dict | None = None,
         camera: dict | None = None,
         robot: dict | None = None,
+        randomize: dict | None = None,
+        actuation: dict | None = None,
+        movers: dict | None = None,
+        optional_objects: bool = False,
         render_mode: str | None = None,
     ):
         super().__init__()
         self._check_arguments(action_mode, wheel_low, wheel_high, frame_skip, observation,
                               render_mode, dt, obs_height, obs_width)
-        self.map = map if isinstance(map, Map) else load_map(map, strict=map_strict)
+        m = map if isinstance(map, Map) else load_map(map, strict=map_strict)
+        # A map's `optional` objects are there only when asked for (duckietown-world's meaning).
+        self.map = m if optional_objects else replace(m, objects=[o for o in m.objects if not o.optional])
         self.geometry = geometry(self.map)
         self.reward = make_reward(reward, reward_kwargs, default="lane")
         self.observation = observation
@@ -95,13 +111,25 @@ class LaneFollowingEnv(gym.Env):
         self.start_lateral = float(start_lateral)
         self.start_angle = math.radians(start_angle_deg)
         self.render_params = params_from(RenderParams, render, "env.render")
+        camera = dict(camera or {})
+        lens = params_from(LensParams, camera.pop("lens", None), "env.camera.lens")
         self.camera = params_from(CameraParams, camera, "env.camera")
         self.robot = params_from(RobotParams, robot, "env.robot")
+        self.randomize = params_from(RandomizeParams, randomize, "env.randomize")
+        self.actuator = Actuator(params_from(ActuationParams, actuation, "env.actuation"),
+                                 self.dt * self.frame_skip)
+        self.movers = Movers(list(enumerate(self.map.objects)), self.geometry,
+                             params_from(MoverParams, movers, "env.movers"))
+        self._image_knobs: ImageKnobs | None = None
+        self._mover_hit = False
         self._build_spaces(observation, obs_height, obs_width, action_mode, wheel_low, wheel_high,
                            symmetric_actions)
         # Videos play at simulated speed: one env step lasts dt * frame_skip.
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self.dt * self.frame_skip)))}
-        self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height)
+        self.lens = None if lens.model == "pinhole" else Lens(lens, obs_width, obs_height)
+        self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height,
+                           lens=self.lens,
+                           distractors=self.randomize.distractors if self.randomize.enabled else 0)
         self._index_obstacles()
         self.state = RobotState()
         self._steps = 0
@@ -158,7 +186,9 @@ class LaneFollowingEnv(gym.Env):
     def _index_obstacles(self) -> None:
         # As gym-duckietown: only objects whose footprint reaches a drivable
         # tile can be hit or crowd the robot (a house in a grass block cannot).
-        objs = [o for o in self.map.objects if o.collidable and o.static and self.map.reaches_drivable(o)]
+        moving = self.movers.indices
+        objs = [o for k, o in enumerate(self.map.objects)
+                if o.collidable and k not in moving and self.map.reaches_drivable(o)]
         self._obj_boxes = [np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint)) for o in objs]
         self._obj_centres = np.array([[o.x, o.y] for o in objs]).reshape(-1, 2)
         self._obj_radii = np.array([SAFETY_RAD_MULT * max(o.footprint) / 2 for o in objs])
@@ -202,12 +232,21 @@ class LaneFollowingEnv(gym.Env):
         raise RuntimeError(f"map {self.map.path}: found no collision-free start pose in 200 tries")
 
     def _collides(self, x: float, y: float, heading: float) -> bool:
-        if not self._obj_boxes:
-            return False
+        return self._collision(x, y, heading) is not None
+
+    def _collision(self, x: float, y: float, heading: float) -> str | None:
+        """What the robot's footprint at this pose hits: "static", "mover" or None."""
+        if not self._obj_boxes and not self.movers.movers:
+            return None
         robot = np.array(footprint_corners(x, y, heading, self.robot.length, self.robot.width,
                                            self.robot.footprint_offset))
-        near = np.linalg.norm(self._obj_centres - np.array([x, y]), axis=1) < 0.5
-        return any(boxes_overlap(robot, self._obj_boxes[k]) for k in np.flatnonzero(near))
+        if self._obj_boxes:
+            near = np.linalg.norm(self._obj_centres - np.array([x, y]), axis=1) < 0.5
+            if any(boxes_overlap(robot, self._obj_boxes[k]) for k in np.flatnonzero(near)):
+                return "static"
+        if any(boxes_overlap(robot, box) for box in self.movers.boxes()):
+            return "mover"
+        return None
 
     def teleport(self, x: float, y: float, heading: float) -> np.ndarray:
         """Move the robot (frame collection); returns the new camera image. Counters are kept."""
@@ -221,6 +260,9 @@ class LaneFollowingEnv(gym.Env):
             raise RuntimeError("LaneFollowingEnv: reset() after close(); make a new env")
         super().reset(seed=seed)
         options = options or {}
+        self.movers.reset(self.np_random if self.movers.movers else None)
+        self._place_movers()
+        self.actuator.reset()
         pose = options.get("pose") or self.start_pose
         if pose is None and self.map.start_pose is not None and self.start_tile is None:
             pose = self.map.start_pose
@@ -231,6 +273,11 @@ class LaneFollowingEnv(gym.Env):
         self._tile = self.map.tile_at(x, y)
         self._trajectory = [(x, y)]
         self.reward.reset()
+        if self.randomize.enabled:  # after the pose: a seed starts where it did without randomisation
+            self.scene.set_appearance(draw_appearance(self.randomize, self.np_random, self.map,
+                                                      self.camera, len(self.map.objects)))
+            self._image_knobs = ImageKnobs.draw(self.randomize, self.np_random)
+        self._mover_hit = False
         lp = self.geometry.lane_pose((x, y), heading)
         self._last = self._make_state(lp, (0.0, 0.0), (), 0.0, False, False, False)
         obs = self._observe()
@@ -254,17 +301,20 @@ class LaneFollowingEnv(gym.Env):
         if self._last is None:
             raise RuntimeError("LaneFollowingEnv: step() before reset()")
         action = checked_action(action, self.action_space.low, self.action_space.high)
-        wl, wr = self._wheels(self._command(action))
+        wl, wr = self.actuator(*self._wheels(self._command(action)), self.np_random)
         v, omega = wheel_velocities(wl, wr, self.robot)
         x0, y0 = self.state.x, self.state.y
         collided = off_road = False
         for _ in range(self.frame_skip):
+            self.movers.step(self.dt)
             s = self.state = integrate(self.state, v, omega, self.dt)
-            collided = self._collides(s.x, s.y, s.heading)
+            hit = self._collision(s.x, s.y, s.heading)
+            collided, self._mover_hit = hit is not None, hit == "mover"
             lp, on_road = self.geometry.pose_and_road((s.x, s.y), s.heading)
             off_road = not on_road
             if collided or off_road:
                 break
+        self._place_movers()
         self._steps += 1
         x, y = self.state.x, self.state.y
         self._trajectory.append((x, y))
@@ -282,11 +332,19 @@ class LaneFollowingEnv(gym.Env):
         obs = self._observe()
         return obs, float(total), bool(collided or off_road), False, self._info(state, terms)
 
+    def _place_movers(self) -> None:
+        for m in self.movers.movers:
+            self.scene.move(self.scene.object_ids[m.index], m.x, m.y, m.heading)
+
     def _make_state(self, lp: LanePose | None, wheels, action, progress, new_tile, collided,
                     off_road) -> StepState:
         s = self.state
-        prox = proximity_penalty(np.array([s.x, s.y]), self._agent_radius, self._obj_centres,
-                                 self._obj_radii)
+        centres, radii = self._obj_centres, self._obj_radii
+        if self.movers.movers:
+            centres = np.concatenate([centres, self.movers.centres()])
+            radii = np.concatenate([radii, [SAFETY_RAD_MULT * max(m.obj.footprint) / 2
+                                            for m in self.movers.movers]])
+        prox = proximity_penalty(np.array([s.x, s.y]), self._agent_radius, centres, radii)
         lane = dict(on_lane=False, lane_dist=0.0, lane_dot_dir=0.0, lane_angle=0.0, lane_speed=0.0)
         if lp is not None:
             lane = dict(on_lane=True, lane_dist=lp.dist, lane_dot_dir=lp.dot_dir, lane_angle=lp.angle,
@@ -306,6 +364,7 @@ class LaneFollowingEnv(gym.Env):
     def _info(self, state: StepState, terms: dict) -> dict:
         info = {name: getattr(state, name) for name in LANE_INFO}
         info["lane_progress_total"] = self._progress
+        info["collided_mover"] = bool(state.collided and self._mover_hit)
         info["reward_terms"] = dict(terms)
         return info
 
@@ -314,8 +373,14 @@ class LaneFollowingEnv(gym.Env):
             return self._state_observation()
         return self.camera_image()
 
-    def camera_image(self) -> np.ndarray:
-        return self.scene.render_camera(self.state.x, self.state.y, self.state.heading)
+    def camera_image(self, noise: bool = True) -> np.ndarray:
+        """The observed camera image (randomised: with this episode's exposure, blur and,
+        if `noise`, a fresh draw of pixel noise; videos ask for none, so they draw nothing)."""
+        img = self.scene.render_camera(self.state.x, self.state.y, self.state.heading)
+        if self._image_knobs is None:
+            return img
+        knobs = self._image_knobs if noise else replace(self._image_knobs, noise_std=0.0)
+        return knobs.apply(img, self.np_random)
 
     def _state_observation(self) -> np.ndarray:
         """STATE_FIELDS, scaled to about [-1, 1]: lateral error in 10 cm, curvature in 1/(5 m)."""
@@ -373,7 +438,7 @@ class LaneFollowingEnv(gym.Env):
         return self._frame()
 
     def _frame(self) -> np.ndarray:
-        cam = self.camera_image()
+        cam = self.camera_image(noise=False)
         h = 240
         cam = cv2.resize(cam, (int(round(cam.shape[1] * h / cam.shape[0])), h), interpolation=cv2.INTER_NEAREST)
         return np.ascontiguousarray(np.concatenate([cam, self.topdown(h)], axis=1))

@@ -12,6 +12,8 @@ class CameraParams:
     """Camera height above the floor, metres (Duckiebot)."""
     forward: float = 0.066
     """Camera ahead of the axle centre, metres."""
+    lateral: float = 0.0
+    """Camera left of the robot's centre line, metres (domain randomisation jitters it)."""
     tilt_deg: float = 19.15
     """Downward pitch, degrees."""
     fov_y_deg: float = 75.0
@@ -26,7 +28,7 @@ def view_matrix(p, x: float, y: float, heading: float, cam: CameraParams) -> lis
     """pybullet view matrix of the camera on a robot at (x, y, heading)."""
     c, s = math.cos(heading), math.sin(heading)
     tilt = math.radians(cam.tilt_deg)
-    eye = (x + cam.forward * c, y + cam.forward * s, cam.height)
+    eye = (x + cam.forward * c - cam.lateral * s, y + cam.forward * s + cam.lateral * c, cam.height)
     fwd = (c * math.cos(tilt), s * math.cos(tilt), -math.sin(tilt))
     up = (c * math.sin(tilt), s * math.sin(tilt), math.cos(tilt))
     target = (eye[0] + fwd[0], eye[1] + fwd[1], eye[2] + fwd[2])

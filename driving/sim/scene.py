@@ -23,15 +23,17 @@ import logging
 import os
 import subprocess
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pybullet as p
 
+from driving.sim.appearance import Appearance, ground_homography, palette_lut, recolour_ground
 from driving.sim.camera import CameraParams, projection_matrix, view_matrix
 from driving.sim.client import BodyGroup, SharedClient
+from driving.sim.lens import Lens
 from driving.sim.textures import GroundTexture, bake_ground_texture, check_ground_texture
 from driving.world.map import Map
 
@@ -48,6 +50,11 @@ OBJECT_LOOK = {  # mesh file, RGBA
     "tree": ("tree.obj", (0.15, 0.45, 0.15, 1.0)),
     "trafficlight": ("sign.obj", (0.2, 0.2, 0.2, 1.0)),
 }
+DISTRACTOR_LOOK = (  # mesh, rgba, height: what stands beside a real Duckietown road
+    ("duckie.obj", (1.0, 0.85, 0.0, 1.0), 0.06), ("cone.obj", (1.0, 0.45, 0.05, 1.0), 0.08),
+    ("block.obj", (0.6, 0.6, 0.65, 1.0), 0.1), ("tree.obj", (0.15, 0.45, 0.15, 1.0), 0.25),
+)
+"""Distractor pool body k looks like DISTRACTOR_LOOK[k % 4]."""
 BLOCK_COLOURS = {"house": (0.75, 0.35, 0.25, 1.0), "bus": (0.95, 0.75, 0.1, 1.0),
                  "truck": (0.3, 0.4, 0.75, 1.0), "building": (0.6, 0.6, 0.65, 1.0),
                  "wall": (0.8, 0.8, 0.8, 1.0)}
@@ -145,6 +152,9 @@ class _Built:
     ground_id: int
     object_ids: list[int]
     robot_id: int
+    distractor_ids: list[int]
+    object_rgba: list[tuple[float, float, float, float]]
+    """Each object's own colour (what a scene restores when an episode's appearance is dropped)."""
     generation: int
     """The SharedClient generation the bodies live in."""
 
@@ -195,16 +205,19 @@ class _Parked:
                         "envs of the process are closed.", len(cls.scenes), held >> 20)
 
 
-def _scene_key(m: Map, render: RenderParams, robot_height: float) -> tuple:
+def _scene_key(m: Map, render: RenderParams, robot_height: float, distractors: int) -> tuple:
     tiles = tuple(tuple(row) for row in m.tiles)
-    return (m.tile_size, tiles, tuple(m.objects), render.px_per_tile, robot_height)
+    return (m.tile_size, tiles, tuple(m.objects), render.px_per_tile, robot_height, distractors)
 
 
 class Scene:
     """One map's pybullet world and its camera renderer."""
 
     def __init__(self, m: Map, render: RenderParams, camera: CameraParams, width: int,
-                 height: int, robot_height: float = 0.12):
+                 height: int, robot_height: float = 0.12, lens: Lens | None = None,
+                 distractors: int = 0):
+        """`lens`: a distorting lens (None: pinhole); `distractors`: bodies kept for
+        domain randomisation to place off the road (built once, parked when unused)."""
         if isinstance(render.px_per_tile, bool) or not isinstance(render.px_per_tile, int) \
                 or render.px_per_tile < 1:
             raise ValueError(f"render.px_per_tile: must be a positive integer, got {render.px_per_tile!r}")
@@ -212,18 +225,21 @@ class Scene:
         self.width, self.height = width, height
         self.backend = resolve_backend(render.backend, render.fallback)
         self.client = SharedClient.get(self.backend == "egl")
-        self._key = _scene_key(m, render, robot_height)
+        self._key = _scene_key(m, render, robot_height, int(distractors))
         built = _Parked.take(self._key)
         if built is None:
-            built = self._build(robot_height)
+            built = self._build(robot_height, int(distractors))
         else:
             SharedClient.reuse(built.group, reach=camera.far)
         self._built = built
         self.ground, self.ground_id = built.ground, built.ground_id
         self.object_ids, self.robot_id = built.object_ids, built.robot_id
-        rw, rh = (camera.native_width, camera.native_height) if render.render_native else (width, height)
-        self._render_size = (rw, rh)
-        self._proj = projection_matrix(self.client, rw, rh, camera)
+        self.distractor_ids = built.distractor_ids
+        self.lens = lens
+        self.appearance: Appearance | None = None
+        self._lut: np.ndarray | None = None
+        self._base_camera = camera
+        self._set_camera(camera)
         # In the group's own frame: the texture square starts at (x0, y0) whatever the parking place.
         L, x0, y0 = self.ground.extent, self.ground.x0, self.ground.y0
         self._ptex_view = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
@@ -231,12 +247,25 @@ class Scene:
         sky = render.sky_color
         self._sky = None if sky is None else np.array([int(255 * c) for c in sky], np.uint8)
 
+    def _set_camera(self, camera: CameraParams) -> None:
+        self.camera = camera
+        if self.lens is not None:  # the wide pinhole render the lens resamples
+            rw, rh = self.lens.render_size
+            camera = replace(camera, fov_y_deg=self.lens.fov_y_deg)
+        elif self.params.render_native:
+            rw, rh = camera.native_width, camera.native_height
+        else:
+            rw, rh = self.width, self.height
+        self._render_size = (rw, rh)
+        self._view_camera = camera
+        self._proj = projection_matrix(self.client, rw, rh, camera)
+
     @property
     def offset(self) -> float:
         """Where the scene's x = 0 stands in the shared client now (0 while staged)."""
         return self._built.group.origin
 
-    def _build(self, robot_height: float) -> _Built:
+    def _build(self, robot_height: float, distractors: int) -> _Built:
         m = self.map
         check_ground_texture(m, self.params.px_per_tile)
         ground = bake_ground_texture(m, self.params.px_per_tile)
@@ -244,7 +273,12 @@ class Scene:
         ground_id = self._build_ground(group, ground)
         object_ids = [self._add_object(group, o) for o in m.objects]
         robot_id = self._add_mesh(group, "duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
-        return _Built(group, ground, ground_id, object_ids, robot_id, SharedClient.generation)
+        distractor_ids = [self._add_mesh(group, mesh, rgba, h)
+                          for mesh, rgba, h in (DISTRACTOR_LOOK[k % len(DISTRACTOR_LOOK)]
+                                                for k in range(distractors))]
+        rgba = [tuple(self.client.getVisualShapeData(b)[0][7]) for b in object_ids]
+        return _Built(group, ground, ground_id, object_ids, robot_id, distractor_ids, rgba,
+                      SharedClient.generation)
 
     def _build_ground(self, group: BodyGroup, ground: GroundTexture) -> int:
         """One quad whose OBJ names its own texture (an MTL with map_Kd).
@@ -301,30 +335,68 @@ class Scene:
         q = self.client.getQuaternionFromEuler([0, 0, heading])
         self._built.group.place(body, (x, y, z), q)
 
+    def set_appearance(self, a: Appearance | None) -> None:
+        """Apply one episode's drawn look (None: the scene's own), on the GPU where pybullet can."""
+        if a is None and self.appearance is None:
+            return  # the default path touches no body
+        change = self.client.changeVisualShape
+        light = np.array(a.light_rgb if a is not None else (1.0, 1.0, 1.0))
+        tint = np.array(a.ground_tint if a is not None else (1.0, 1.0, 1.0))
+        change(self.ground_id, -1, rgbaColor=[*(np.clip(light * tint, 0, 1)), 1.0])
+        own = self._built.object_rgba
+        gains = a.object_gain if a is not None else ()
+        for k, body in enumerate(self.object_ids):
+            gain = np.array(gains[k]) if k < len(gains) else 1.0
+            rgb = np.clip(np.array(own[k][:3]) * gain * light, 0, 1)
+            change(body, -1, rgbaColor=[*rgb, own[k][3]])
+        placed = a.distractors if a is not None else ()
+        for k, body in enumerate(self.distractor_ids):
+            d = placed[k] if k < len(placed) else None
+            if d is None:
+                self._built.group.place(body, (0.0, 0.0, -10.0))
+                continue
+            self.move(body, d.x, d.y, d.heading)
+            change(body, -1, rgbaColor=[*(np.clip(np.array(d.rgba[:3]) * light, 0, 1)), d.rgba[3]])
+        self._set_camera(a.camera if a is not None and a.camera is not None else self._base_camera)
+        self._lut = palette_lut(a.ground_colours) if a is not None and a.ground_colours else None
+        self.appearance = a
+
     def render_camera(self, x: float, y: float, heading: float) -> np.ndarray:
-        """H x W x 3 uint8 RGB image from the robot's camera."""
+        """H x W x 3 uint8 RGB image from the robot's camera (through its lens, if any)."""
         c = self.client
         SharedClient.stage(self._built.group)  # the same pose, the same pixels, in any env
         rw, rh = self._render_size
         view = view_matrix(c, x, y, heading, self.camera)
-        common = dict(shadow=0, lightDirection=list(self.params.light_direction), lightDistance=1e5,
+        a = self.appearance
+        light = a.light_direction if a is not None and a.light_direction is not None \
+            else self.params.light_direction
+        common = dict(shadow=0, lightDirection=list(light), lightDistance=1e5,
                       lightAmbientCoeff=self.params.ambient, lightDiffuseCoeff=self.params.diffuse,
                       lightSpecularCoeff=self.params.specular)
+        # The segmentation mask costs about a second render: only when ground pixels change.
+        seg_flag = 0 if a is not None and a.changes_ground_pixels else p.ER_NO_SEGMENTATION_MASK
         if self.backend == "egl":
-            _, _, rgba, depth, _ = c.getCameraImage(
+            _, _, rgba, depth, seg = c.getCameraImage(
                 rw, rh, view, self._proj, renderer=p.ER_BULLET_HARDWARE_OPENGL,
-                flags=p.ER_USE_PROJECTIVE_TEXTURE | p.ER_NO_SEGMENTATION_MASK,
+                flags=p.ER_USE_PROJECTIVE_TEXTURE | seg_flag,
                 projectiveTextureView=self._ptex_view, projectiveTextureProj=self._ptex_proj,
                 **common)
         else:
-            _, _, rgba, depth, _ = c.getCameraImage(
-                rw, rh, view, self._proj, renderer=p.ER_TINY_RENDERER,
-                flags=p.ER_NO_SEGMENTATION_MASK, **common)
+            _, _, rgba, depth, seg = c.getCameraImage(
+                rw, rh, view, self._proj, renderer=p.ER_TINY_RENDERER, flags=seg_flag, **common)
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(rh, rw, 4)
         img = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)
         if self._sky is not None:
             depth = np.asarray(depth, dtype=np.float32).reshape(rh, rw)
             img[depth >= 0.99999] = self._sky
+        if not seg_flag:
+            g = self.ground
+            hom = None if a.texture_noise is None else ground_homography(
+                view, self._proj, rw, rh, g.x0, g.y0, g.extent, a.texture_noise.shape[0])
+            mask = np.asarray(seg, dtype=np.int32).reshape(rh, rw) == self.ground_id
+            recolour_ground(img, mask, self._lut, a.texture_noise, hom)
+        if self.lens is not None:
+            return self.lens.distort(img)
         if (rw, rh) != (self.width, self.height):
             img = cv2.resize(img, (self.width, self.height), interpolation=cv2.INTER_AREA)
         return img
@@ -339,6 +411,9 @@ class Scene:
             self._built = None
             if built.generation == SharedClient.generation and SharedClient.pid == os.getpid():
                 try:
+                    self._built = built  # a pooled scene must come back with its own look
+                    self.set_appearance(None)
+                    self._built = None
                     built.group.place(built.robot_id, (0.0, 0.0, -10.0))
                 except p.error:
                     pass  # the client died under us: nothing to park
