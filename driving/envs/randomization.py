@@ -35,11 +35,13 @@ class RandomizeParams:
     light_elevation_deg: Range = (35.0, 90.0)
     """Light direction: elevation above the floor, degrees (per episode)."""
     light_intensity: Range = (0.75, 1.0)
-    """Multiplies every body's colour (pybullet ignores its own light intensity; see appearance.py)."""
+    """Multiplies every body's colour (pybullet ignores its own light intensity; see appearance.py;
+    above 1 clips like ground_tint)."""
     light_colour: Range = (0.9, 1.0)
     """Per-channel factor of the light's colour (white balance)."""
-    ground_tint: Range = (0.9, 1.1)
-    """Per-channel factor on the whole ground texture (GPU-side)."""
+    ground_tint: Range = (0.85, 1.0)
+    """Per-channel factor on the whole ground texture (GPU-side; above 1 clips to 1, as a GPU
+    colour is at most 1: brighten with exposure)."""
     ground_colour_jitter: Range = (-20.0, 20.0)
     """Per-channel RGB-level offset of each baked ground colour (asphalt, grass, floor, white,
     yellow, red); needs the segmentation mask, about +2 ms a render."""

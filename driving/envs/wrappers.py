@@ -4,12 +4,14 @@ EncodeObservation runs each camera frame through a frozen pretrained encoder
 (autoencoder.model.ConvAutoencoder, seed 003 section 3.3.2), so the agent sees
 480 floats instead of a 120 x 160 x 3 image: the replay stores 480 floats a
 frame and the agents build their MLP (400 -> 300) networks for a 1-D space.
+UndistortObservation rectifies the frames of a lane env with a distorting camera.lens.
 """
 
 from __future__ import annotations
 
 import os
 
+import cv2
 import gymnasium as gym
 import numpy as np
 import torch
@@ -44,3 +46,21 @@ class EncodeObservation(gym.ObservationWrapper):
 
     def observation(self, observation: np.ndarray) -> np.ndarray:
         return self.model.encode(observation, bf16=self.bf16)[0]
+
+
+class UndistortObservation(gym.ObservationWrapper):
+    """Distorted camera frames -> pinhole frames of the same size and K (what a real Duckiebot's
+    rectification does), for a lane env with a distorting `camera.lens`. Corners the lens
+    does not see come out as the nearest edge pixel."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        lens = getattr(env.unwrapped, "lens", None)
+        if lens is None:
+            raise ValueError("UndistortObservation needs an env with a distorting camera.lens "
+                             "(camera.lens.model radtan or equidistant); this one is a pinhole")
+        self.map_x, self.map_y = lens.undistort_maps()
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        return cv2.remap(observation, self.map_x, self.map_y, cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)

@@ -82,7 +82,9 @@ class Lens:
         """Normalised rays (x right, y down, z = 1) of distorted pixels (u, v): ... x 2."""
         pts = np.stack([u, v], axis=-1).reshape(-1, 1, 2)
         if self.params.model == "radtan":
-            out = cv2.undistortPoints(pts, self.K, self.D)
+            # Iterated to convergence: the default 5 iterations leave ~0.01 px at the corners.
+            out = cv2.undistortPoints(pts, self.K, self.D, None, None, None,
+                                      (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-9))
         else:
             out = cv2.fisheye.undistortPoints(pts, self.K, self.D)
         return out.reshape(*np.shape(u), 2)
