@@ -31,6 +31,7 @@ kwargs:
       calib_width: 640
       calib_height: 480
       oversample: 1.5         # wide pinhole render pixels per output pixel at the centre
+      max_render_factor: 4.0  # the wide render is at most 4x the output per side (a fisheye's rim)
   actuation:                  # between policy and wheels (driving/envs/actuation.py); the ideal model by default
     delay_steps: 0            # env steps before a command drives the wheels
     delay_s: 0.0              # or seconds (rounded to steps; adds to delay_steps)

@@ -42,6 +42,11 @@ class LensParams:
     calib_height: int = 480
     oversample: float = 1.5
     """Pixels of the wide pinhole render per output pixel at the image centre (sharper, slower)."""
+    max_render_factor: float = 4.0
+    """The wide render is at most this many times the output's width and height: a pinhole
+    covering a fisheye's rays spends most of its pixels at the rim (DB18's K with the
+    equidistant model asked for 1046 x 760 at 160 x 120, 41 ms a step); past it the centre
+    gets fewer than `oversample` pixels."""
 
 
 class Lens:
@@ -54,8 +59,9 @@ class Lens:
         if len(params.distortion) != need:
             raise ValueError(f"camera.lens.distortion: the {params.model} model takes {need} "
                              f"coefficients, got {len(params.distortion)}")
-        if not params.oversample > 0:
-            raise ValueError(f"camera.lens.oversample: must be > 0, got {params.oversample}")
+        for name in ("oversample", "max_render_factor"):
+            if not getattr(params, name) > 0:
+                raise ValueError(f"camera.lens.{name}: must be > 0, got {getattr(params, name)}")
         self.params, self.width, self.height = params, int(width), int(height)
         sx, sy = width / params.calib_width, height / params.calib_height
         self.K = np.array([[params.fx * sx, 0, params.cx * sx], [0, params.fy * sy, params.cy * sy],
@@ -69,6 +75,8 @@ class Lens:
         # Square pixels of focal f in a render centred on the optical axis.
         self.f = params.oversample * min(self.K[0, 0], self.K[1, 1])
         half_w, half_h = np.abs(rays[..., 0]).max(), np.abs(rays[..., 1]).max()
+        self.f = min(self.f, (params.max_render_factor * width / 2 - 2) / half_w,
+                     (params.max_render_factor * height / 2 - 2) / half_h)
         rw, rh = 2 * math.ceil(self.f * half_w + 1), 2 * math.ceil(self.f * half_h + 1)
         if max(rw, rh) > MAX_RENDER_SIDE:
             raise ValueError(f"camera.lens: its rays need a {rw} x {rh} pinhole render (over "
