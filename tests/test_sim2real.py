@@ -266,3 +266,18 @@ def test_the_configs_knobs_are_off_and_the_held_out_set_builds():
     frame, _ = held_out.reset(seed=0)
     held_out.close()
     assert frame.shape == obs.shape and not np.array_equal(frame, obs)
+
+
+def test_an_env_with_every_knob_on_passes_gymnasiums_checker_and_renders():
+    from gymnasium.utils.env_checker import check_env
+
+    e = gym.make(ENV_ID, map=_crossing_duckie(static=False), render_mode="rgb_array",
+                 start_pose=[LANE_X, 1.2, math.pi / 2],
+                 randomize={"enabled": True, "distractors": 3}, camera={"lens": {"model": "radtan"}},
+                 actuation={"delay_steps": 1, "trim": 0.02, "gain": 0.9, "noise_std": 0.01})
+    check_env(e.unwrapped, skip_render_check=True)
+    e.reset(seed=0)
+    e.step(np.array([0.3, 0.3], np.float32))
+    frame = e.render()
+    e.close()
+    assert frame.ndim == 3 and frame.shape[0] == 240

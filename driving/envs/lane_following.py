@@ -111,22 +111,12 @@ class LaneFollowingEnv(gym.Env):
         self.start_lateral = float(start_lateral)
         self.start_angle = math.radians(start_angle_deg)
         self.render_params = params_from(RenderParams, render, "env.render")
-        camera = dict(camera or {})
-        lens = params_from(LensParams, camera.pop("lens", None), "env.camera.lens")
-        self.camera = params_from(CameraParams, camera, "env.camera")
         self.robot = params_from(RobotParams, robot, "env.robot")
-        self.randomize = params_from(RandomizeParams, randomize, "env.randomize")
-        self.actuator = Actuator(params_from(ActuationParams, actuation, "env.actuation"),
-                                 self.dt * self.frame_skip)
-        self.movers = Movers(list(enumerate(self.map.objects)), self.geometry,
-                             params_from(MoverParams, movers, "env.movers"))
-        self._image_knobs: ImageKnobs | None = None
-        self._mover_hit = False
+        self._build_sim2real(camera, randomize, actuation, movers, obs_width, obs_height)
         self._build_spaces(observation, obs_height, obs_width, action_mode, wheel_low, wheel_high,
                            symmetric_actions)
         # Videos play at simulated speed: one env step lasts dt * frame_skip.
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self.dt * self.frame_skip)))}
-        self.lens = None if lens.model == "pinhole" else Lens(lens, obs_width, obs_height)
         self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height,
                            lens=self.lens,
                            distractors=self.randomize.distractors if self.randomize.enabled else 0)
@@ -138,6 +128,20 @@ class LaneFollowingEnv(gym.Env):
         self._trajectory: list[tuple[float, float]] = []
         self._last: StepState | None = None
         self._topdown_base: np.ndarray | None = None
+
+    def _build_sim2real(self, camera, randomize, actuation, movers, obs_width, obs_height) -> None:
+        """The camera and its lens, randomisation, actuation and movers, from their config nodes."""
+        camera = dict(camera or {})
+        lens = params_from(LensParams, camera.pop("lens", None), "env.camera.lens")
+        self.camera = params_from(CameraParams, camera, "env.camera")
+        self.lens = None if lens.model == "pinhole" else Lens(lens, obs_width, obs_height)
+        self.randomize = params_from(RandomizeParams, randomize, "env.randomize")
+        self.actuator = Actuator(params_from(ActuationParams, actuation, "env.actuation"),
+                                 self.dt * self.frame_skip)
+        self.movers = Movers(list(enumerate(self.map.objects)), self.geometry,
+                             params_from(MoverParams, movers, "env.movers"))
+        self._image_knobs: ImageKnobs | None = None
+        self._mover_hit = False
 
     def _check_arguments(self, action_mode, wheel_low, wheel_high, frame_skip, observation,
                          render_mode, dt, obs_height, obs_width) -> None:
@@ -417,11 +421,14 @@ class LaneFollowingEnv(gym.Env):
             crop = gt.image[int(lo[1]):int(np.ceil(hi[1])), int(lo[0]):int(np.ceil(hi[0]))]
             width = int(round((w + 0.5 * ts) * scale))
             base = TopDown(cv2.resize(crop, (width, size), interpolation=cv2.INTER_AREA), x0, y0, scale)
-            for o in self.map.objects:
-                if o.collidable:
+            moving = self.movers.indices
+            for k, o in enumerate(self.map.objects):
+                if o.collidable and k not in moving:
                     base.polygon(footprint_corners(o.x, o.y, o.heading, *o.footprint), (255, 140, 0))
             self._topdown_base = base.image
         draw = TopDown(self._topdown_base, x0, y0, scale)
+        for m in self.movers.movers:  # where they are now
+            draw.polygon(m.corners().tolist(), (255, 200, 0))
         draw.polyline(self._trajectory, (255, 60, 200))
         s, r = self.state, self.robot
         draw.robot(footprint_corners(s.x, s.y, s.heading, r.length * 1.3, r.width * 1.3),
