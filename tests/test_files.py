@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 import driving.files
-from driving import checkpoint, logger
+from driving import checkpoint
+from driving.training import logger
 from driving.files import JsonlError, atomic_write, read_jsonl, write_text
 
 

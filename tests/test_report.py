@@ -20,7 +20,7 @@ def fake_run(folder: Path, overrides: list[str], rewards: list[float], extra: di
     (folder / ".hydra").mkdir(parents=True)
     (folder / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump(overrides))
     (folder / ".hydra" / "config.yaml").write_text("seed: 0\n")
-    lines = [json.dumps({"step": 1000 * (k + 1), "episode_reward": r, **(extra or {})})
+    lines = [json.dumps({"step": 1000 * (k + 1), "episode_return": r, **(extra or {})})
              for k, r in enumerate(rewards)]
     (folder / "eval.jsonl").write_text("\n".join(lines) + "\n")
     (folder / "train.jsonl").write_text(json.dumps({"step": 1000 * len(rewards)}) + "\n")
@@ -36,7 +36,7 @@ def test_report_rows_and_diffs(tmp_path):
     sweep = tmp_path / "sweep"
     for k, (algo, seed) in enumerate([("ddpg", 0), ("ddpg", 1), ("td3", 0)]):
         fake_run(sweep / str(k), [f"algo={algo}", f"seed={seed}", "reward.beta=10"],
-                 [-100.0, -50.0, float(10 * k)], {"lane_distance_m/mean": 3.5, "laps/mean": 1.0})
+                 [-100.0, -50.0, float(10 * k)], {"lane_distance_m": 3.5, "laps": 1.0})
     runs = find_runs([sweep])
     assert len(runs) == 3 and {r.label for r in runs} == {"algo=ddpg", "algo=td3"}
     md = write_report([sweep], tmp_path / "out", title="t")
@@ -49,8 +49,8 @@ def test_report_rows_and_diffs(tmp_path):
 def test_bad_log_line_names_the_file(tmp_path):
     fake_run(tmp_path / "r", ["seed=0"], [1.0])
     with open(tmp_path / "r" / "eval.jsonl", "a") as f:
-        f.write("{not json\n")
-    with pytest.raises(ValueError, match=r"eval.jsonl: line 2 is not JSON"):
+        f.write("{not json\n" + json.dumps({"step": 2000, "episode_return": 2.0}) + "\n")
+    with pytest.raises(ValueError, match=r"eval.jsonl, line 2: not a JSON record"):
         find_runs([tmp_path])
 
 

@@ -43,6 +43,22 @@ class Run:
         return next((o.split("=", 1)[1] for o in self.overrides if o.startswith("seed=")), "0")
 
 
+def wall_minutes(run: Path) -> float:
+    """Training wall time from the run's own log (first to last timestamped line): file times
+    break on copies and resumes. Minutes; NaN without a log."""
+    from datetime import datetime
+
+    stamps = []
+    for log_file in run.glob("*.log"):
+        for line in log_file.read_text().splitlines():
+            if line.startswith("[") and len(line) > 24:
+                try:
+                    stamps.append(datetime.strptime(line[1:24], "%Y-%m-%d %H:%M:%S,%f"))
+                except ValueError:
+                    continue
+    return (max(stamps) - min(stamps)).total_seconds() / 60 if len(stamps) > 1 else math.nan
+
+
 def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
     """Every folder under `roots` (runs or sweep folders) that holds an eval.jsonl."""
     runs = []
@@ -56,8 +72,8 @@ def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
             overrides = yaml.safe_load(ov_path.read_text()) if ov_path.exists() else []
             evals = read_jsonl(ev)
             train = read_jsonl(folder / "train.jsonl")
-            start = (folder / ".hydra" / "config.yaml")
-            wall = ev.stat().st_mtime - start.stat().st_mtime if start.exists() else None
+            minutes = wall_minutes(folder)
+            wall = None if math.isnan(minutes) else 60 * minutes
             steps = max([int(r.get("step", 0)) for r in train[-1:] + evals[-1:]] or [0])
             runs.append(Run(folder, [str(o) for o in overrides or []], evals, wall, steps))
     if len(runs) > 1:

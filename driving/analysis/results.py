@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from driving.analysis.report import wall_minutes
 from driving.experts import ExpertPolicy, LaneFollowingController
 from driving.files import read_jsonl, write_text
 from driving.training.factory import load_policy, make_env, resolve_checkpoint
@@ -59,7 +60,8 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None) -> dict
     finally:
         env.close()
     result = {"protocol": protocol, "checkpoint": policy.checkpoint.name, "step": policy.step,
-              "summary": summary, "episodes": records}
+              "train_steps": int(policy.config["train"]["total_steps"]),
+              "wall_min": wall_minutes(run), "summary": summary, "episodes": records}
     write_text(cache, json.dumps(result, indent=1, default=float))
     return result
 
@@ -85,12 +87,15 @@ def _cell(values: list[float], fmt: str) -> str:
 
 def table(rows: dict[str, list[dict]]) -> str:
     """Rows of evaluation summaries (one per seed) -> Markdown, mean ± 95 % interval."""
-    head = ["row", "seeds", "steps"] + [c[1] for c in COLUMNS]
+    head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min"] + [c[1] for c in COLUMNS]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, results in rows.items():
-        steps = sorted({r.get("step", 0) for r in results})
+        budget = "/".join(sorted({str(r.get("train_steps", "-")) for r in results}))
+        best_at = "/".join(str(r.get("step", "-")) for r in results)
+        wall = _cell([r["wall_min"] for r in results if "wall_min" in r], "{:.0f}") if any(
+            "wall_min" in r for r in results) else "-"
         cells = [_cell([r["summary"][key] for r in results], fmt) for key, _, fmt in COLUMNS]
-        lines.append(f"| {name} | {len(results)} | {'/'.join(map(str, steps))} | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | {len(results)} | {budget} | {best_at} | {wall} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
