@@ -88,6 +88,15 @@ def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
     return env
 
 
+def _worker_env(env_cfg: dict, reward_cfg: Any, obs_cfg: dict) -> gym.Env:
+    """A vector-env worker's env: one torch thread (an encoder in each worker would otherwise
+    take every core each, against the learner and the other workers)."""
+    import torch
+
+    torch.set_num_threads(1)
+    return make_env(env_cfg, reward_cfg, obs_cfg)
+
+
 def make_vector_env(env_cfg: Any, reward_cfg: Any, obs_cfg: Any, num_envs: int,
                     asynchronous: bool = True) -> gym.vector.VectorEnv:
     """num_envs copies of make_env's env; each worker builds its own from plain config.
@@ -97,7 +106,7 @@ def make_vector_env(env_cfg: Any, reward_cfg: Any, obs_cfg: Any, num_envs: int,
     Autoreset is SAME_STEP: a finished episode's true final observation comes in
     info["final_obs"] and its last info in info["final_info"].
     """
-    make = functools.partial(make_env, plain(env_cfg),
+    make = functools.partial(_worker_env, plain(env_cfg),
                              reward_cfg if isinstance(reward_cfg, str) else plain(reward_cfg) or None,
                              plain(obs_cfg))
     mode = gym.vector.AutoresetMode.SAME_STEP

@@ -51,6 +51,9 @@ class TrainConfig:
     num_threads: int = 1
     """torch threads of the learner. One by default: on this 2-core machine the renderer wants a core,
     and two threads measured 3-7x slower than one under a busy neighbour."""
+    render_threads: int | None = 1
+    """Threads of Mesa's CPU renderer (LP_NUM_THREADS) in this process and its env workers, unless
+    the environment already sets it; null: Mesa's default (every core, against the learner)."""
     resume: bool = False
     """Continue the run in this folder from checkpoints/latest.pt."""
     progress: bool = True

@@ -99,6 +99,8 @@ class Workspace:
         if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
             raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
         set_global_state(cfg.seed, cfg.train.num_threads)
+        if cfg.train.render_threads:  # before any EGL context exists; spawned workers inherit it
+            os.environ.setdefault("LP_NUM_THREADS", str(int(cfg.train.render_threads)))
 
         t = cfg.train
         self.envs = Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed, t.overlap,
