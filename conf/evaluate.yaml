@@ -15,6 +15,7 @@ policy: agent        # agent (needs run) | expert (PD lane follower) | greedy (g
 episodes: 20
 seed: 1000000        # starts: lane poses / navigation scenarios drawn from this seed, the same for every policy
 map: null            # evaluate on another map than the run trained on
+env_kwargs: {}       # env kwargs over the run's own, e.g. '+env_kwargs.randomize=${env.held_out_randomize}'
 max_episode_steps: 1000  # lane: 33 s, room for a lap of large_loop from any start; null: the run's own limit
 video_episodes: 1    # mp4s of the first episodes, in videos/
 name: null           # the row's name in eval.md (default: the policy, or the run folder)

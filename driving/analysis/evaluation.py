@@ -39,13 +39,15 @@ def _policy_and_env(cfg: DictConfig) -> tuple[Any, Any, str]:
             raise ValueError("evaluate: policy=agent needs run=RUN_DIR (or a checkpoint file)")
         path = resolve_checkpoint(cfg.run, str(cfg.checkpoint))
         policy = load_policy(path)
-        env = policy.make_env("rgb_array", cfg.max_episode_steps, **({"map": cfg.map} if cfg.map else {}))
+        overrides = {**plain(cfg.get("env_kwargs")), **({"map": cfg.map} if cfg.map else {})}
+        env = policy.make_env("rgb_array", cfg.max_episode_steps, **overrides)
         return policy, env, str(cfg.name or Path(cfg.run).name)
     env_cfg = plain(cfg.env)
     if cfg.max_episode_steps is not None:
         env_cfg["max_episode_steps"] = int(cfg.max_episode_steps)
+    env_cfg["kwargs"] = {**env_cfg.get("kwargs", {}), **plain(cfg.get("env_kwargs"))}
     if cfg.map:
-        env_cfg["kwargs"] = {**env_cfg.get("kwargs", {}), "map": cfg.map}
+        env_cfg["kwargs"]["map"] = cfg.map
     env = make_env(env_cfg, cfg.get("reward"), cfg.obs, render_mode="rgb_array")
     experts = {"expert": lambda: instantiate(cfg.expert), "greedy": GreedyGoalSeeker,
                "random": lambda: RandomActions(int(cfg.seed))}
