@@ -150,7 +150,7 @@ def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: d
 
 def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], protocol: dict,
                  maps: list[str], generalise: list[str], gifs: bool, title: str, notes: str,
-                 generalise_episodes: int | None = None) -> Path:
+                 generalise_episodes: int | None = None, conclusions: str = "") -> Path:
     """Evaluate every row's runs, then write out/README.md, curves.png and GIFs."""
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[Path]] = {}
@@ -184,4 +184,5 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
         for k, (name, runs) in enumerate(rows.items()):
             gif = median_gif(runs, results[name], out / f"row_{k:02d}.gif", protocol)
             parts.append(f"**{name}**\n\n![{name}]({gif.name})")
+    parts.append(conclusions.strip())
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")

@@ -22,5 +22,5 @@ def main(cfg: DictConfig) -> None:
                         OmegaConf.to_container(cfg.protocol, resolve=True),
                         list(cfg.generalisation.maps), list(cfg.generalisation.rows),
                         bool(cfg.gifs), str(cfg.title), str(cfg.notes),
-                        cfg.generalisation.get("episodes"))
+                        cfg.generalisation.get("episodes"), str(cfg.get("conclusions") or ""))
     log.info("wrote %s", path)

@@ -1,0 +1,47 @@
+"""The learning report: rows of seeded runs evaluated under one protocol, intervals across seeds."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from driving.analysis.results import interval, table, write_report
+from driving.training.workspace import Workspace
+
+os.environ["WANDB_MODE"] = "disabled"
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ("+recipe=state", "env.kwargs.map=loop", "env.max_episode_steps=30", "train.total_steps=120",
+        "train.start_steps=60", "algo.batch_size=16", "algo.vector_hidden=[16,16]", "eval.every=60",
+        "eval.episodes=1", "eval.final_episodes=0", "checkpoint.every=60", "replay.capacity=500",
+        "logger=none", "train.progress=false")
+
+
+def test_interval_is_the_t_interval_of_the_mean():
+    mean, half = interval([1.0, 2.0, 3.0])
+    assert mean == 2.0 and half == pytest.approx(4.303 * 1.0 / 3 ** 0.5, rel=1e-3)
+    assert interval([5.0]) == (5.0, 0.0)
+
+
+def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
+    for seed in (0, 1):
+        with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+            cfg = compose("train", overrides=[*TINY, f"seed={seed}"])
+        Workspace(cfg, run_dir=tmp_path / "runs" / f"tiny_s{seed}").train()
+    protocol = {"episodes": 2, "seed": 7, "max_episode_steps": 40}
+    rows = {"tiny state": ["tiny_s0", "tiny_s1", "missing_s2"]}
+    readme = write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False,
+                          "t", "notes", conclusions="what it means")
+    text = readme.read_text()
+    assert "| tiny state | 2 | 120 |" in text and "PD expert (reference)" in text
+    assert text.rstrip().endswith("what it means")
+    assert (tmp_path / "out" / "curves.png").stat().st_size > 1000
+    cache = tmp_path / "runs" / "tiny_s0" / "report_eval_own.json"
+    before = cache.stat().st_mtime_ns
+    write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
+    assert cache.stat().st_mtime_ns == before  # read, not rerun
+    assert "laps without termination" in table({"r": [{"summary": {
+        "success": 1.0, "lane_distance_m": 2.0, "terminated": 0.0, "mean_abs_lateral_m": 0.01,
+        "mean_abs_omega": 0.5, "episode_return": 3.0}}]})
