@@ -265,3 +265,31 @@ def test_sb3_td3_trains_on_the_tile_penalty_reward_chosen_by_name():
     action, _ = model.predict(obs, deterministic=True)
     assert env.action_space.contains(action)
     env.close()
+
+
+def test_wandb_offline_run_carries_the_evaluation_video(tmp_path, monkeypatch):
+    pytest.importorskip("wandb")
+    monkeypatch.setenv("WANDB_MODE", "offline")  # never a network call
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    cfg = config("env=pendulum", "logger=offline", "train.total_steps=60", "train.start_steps=30",
+                 "algo.batch_size=8", "algo.vector_hidden=[8,8]", "eval.every=60", "eval.episodes=1",
+                 "eval.video=true", "checkpoint.every=60")
+    cfg.eval.video = True
+    ws = Workspace(cfg, run_dir=tmp_path)
+    ws.video.record = lambda env: None  # Pendulum needs pygame to draw: feed a frame instead
+    frames = {"n": 0}
+
+    def init(env, name, enabled=True):
+        import imageio.v2 as imageio
+
+        path = tmp_path / "videos" / f"{name}.mp4"
+        path.parent.mkdir(exist_ok=True)
+        imageio.mimsave(path, [np.zeros((32, 32, 3), np.uint8)] * 4, fps=4, macro_block_size=1)
+        frames["n"] += 1
+        ws.video._path = path
+
+    ws.video.init = init
+    ws.video.save = lambda: ws.video._path
+    ws.train()
+    media = list((tmp_path / "wandb").rglob("*.mp4"))
+    assert frames["n"] >= 1 and media, "the offline wandb run holds the evaluation video"

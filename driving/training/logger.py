@@ -127,6 +127,10 @@ class Logger:
         )
         if run.id:
             write_text(id_file, run.id)
+        # The env step is every panel's x axis, also for metrics logged out of step order.
+        run.define_metric("env_step")
+        for kind in KINDS:
+            run.define_metric(f"{kind}/*", step_metric="env_step")
         log.info("wandb: mode %s, run %s", os.environ["WANDB_MODE"], run.id)
         return run
 
@@ -138,8 +142,23 @@ class Logger:
         f.write(json.dumps(row) + "\n")
         f.flush()
         if self._wandb_run is not None:
-            self._wandb_run.log({f"{kind}/{key}": value for key, value in metrics.items()},
-                                step=int(step))
+            self._wandb_run.log(self._wandb_payload(kind, metrics, step), step=int(step))
+
+    def _wandb_payload(self, kind: str, metrics: dict[str, Any], step: int) -> dict[str, Any]:
+        """Scalars under `kind/`, and an evaluation's video (a path relative to the run) as
+        wandb.Video, so the dashboard shows what the policy does beside its numbers."""
+        import wandb
+
+        payload: dict[str, Any] = {"env_step": int(step)}
+        for key, value in metrics.items():
+            if key == "video" and isinstance(value, str):
+                path = self.run_dir / value
+                if path.exists():
+                    payload[f"{kind}/video"] = wandb.Video(str(path), format="mp4")
+                continue
+            if isinstance(value, (int, float, bool)):
+                payload[f"{kind}/{key}"] = value
+        return payload
 
     def close(self) -> None:
         for f in self._files.values():
