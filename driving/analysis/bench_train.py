@@ -59,9 +59,11 @@ def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str
             "updates_per_s": round(updates / wall, 1), "updates": updates, "loadavg": loadavg()}
 
 
-def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 600) -> dict:
-    """Every obs kind sequential, then overlapped with one and with two env workers."""
-    kinds = ["state", "pixels"] + (["encoded"] if autoencoder else [])
+def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 600,
+        kinds: str = "state,pixels,encoded") -> dict:
+    """Each obs kind (comma-separated `kinds`; encoded needs `autoencoder`) sequential, then
+    overlapped with one and with two env workers."""
+    kinds = [k for k in kinds.split(",") if k != "encoded" or autoencoder]
     out: dict = {"loadavg_before": loadavg(), "results": [], "ratios": {}}
     for obs in kinds:
         n = pixel_steps if obs == "pixels" else steps
