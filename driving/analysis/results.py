@@ -46,6 +46,14 @@ def interval(values: list[float]) -> tuple[float, float]:
     return float(v.mean()), T95.get(len(v) - 1, 1.96) * float(v.std(ddof=1)) / math.sqrt(len(v))
 
 
+def trained_steps(run: Path) -> int:
+    """Env steps the run trained (its latest checkpoint's step, whatever budget it was given)."""
+    from driving import checkpoint
+
+    state, _ = checkpoint.load_latest(run / "checkpoints" / "latest.pt", keys=("step",))
+    return int(state["step"])
+
+
 def evaluate_run(run: Path, protocol: dict, map_name: str | None = None) -> dict[str, Any]:
     """The run's best.pt under `protocol` (cached in the run folder)."""
     cache = run / f"report_eval_{map_name or 'own'}.json"
@@ -60,8 +68,8 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None) -> dict
     finally:
         env.close()
     result = {"protocol": protocol, "checkpoint": policy.checkpoint.name, "step": policy.step,
-              "train_steps": int(policy.config["train"]["total_steps"]),
-              "wall_min": wall_minutes(run), "summary": summary, "episodes": records}
+              "train_steps": trained_steps(run), "wall_min": wall_minutes(run),
+              "summary": summary, "episodes": records}
     write_text(cache, json.dumps(result, indent=1, default=float))
     return result
 
