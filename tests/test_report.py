@@ -60,3 +60,25 @@ def test_compare_runs_script(tmp_path):
     subprocess.run([sys.executable, str(ROOT / "scripts" / "compare_runs.py"),
                     f"runs=[{tmp_path / 'runs'}]", f"out={out}"], check=True, cwd=tmp_path)
     assert (out / "report.md").exists() and (out / "eval_reward.png").exists()
+
+
+def test_bootstrap_band_holds_the_mean_and_vanishes_for_equal_seeds():
+    from driving.analysis.report import bootstrap_band
+
+    curves = np.array([[0.0, 1.0, 2.0], [2.0, 3.0, 4.0], [4.0, 5.0, 9.0]])
+    lo, hi = bootstrap_band(curves)
+    mean = curves.mean(axis=0)
+    assert np.all(lo <= mean) and np.all(mean <= hi) and np.all(hi - lo > 0)
+    lo, hi = bootstrap_band(np.ones((3, 4)))
+    assert np.allclose(lo, 1.0) and np.allclose(hi, 1.0)
+
+
+def test_episode_trace_plots_the_lane_world_steps(tmp_path):
+    from driving.analysis.trace import EpisodeTrace
+
+    trace = EpisodeTrace()
+    for k in range(1, 40):
+        trace.on_step(None, {"step": k, "dt": 1 / 30, "lane_dist": 0.01 * np.sin(k / 5),
+                             "lane_angle": 0.1, "v": 0.5, "omega": 0.2}, 0.0, 0.0)
+    assert trace.save(tmp_path / "t.png").stat().st_size > 1000
+    assert EpisodeTrace().save(tmp_path / "none.png") is None  # no lane steps, no plot

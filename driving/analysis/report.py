@@ -112,7 +112,22 @@ def markdown_table(runs: list[Run]) -> str:
     return "\n".join(lines)
 
 
+CURVE_KEYS = (("episode_return", "eval return"), ("lane_distance_m", "lane metres per episode"),
+              ("mean_abs_lateral_m", "mean |lateral| (m)"), ("mean_abs_omega", "mean |omega| (rad/s)"),
+              ("reached_goal", "goal rate"), ("collided", "collision rate"))
+
+
+def bootstrap_band(curves: np.ndarray, resamples: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Percentile-bootstrap 95 % interval of the mean across seeds (rows), per column."""
+    rng = np.random.default_rng(seed)
+    n = curves.shape[0]
+    means = np.stack([np.nanmean(curves[rng.integers(0, n, n)], axis=0) for _ in range(resamples)])
+    return np.nanpercentile(means, 2.5, axis=0), np.nanpercentile(means, 97.5, axis=0)
+
+
 def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = "") -> None:
+    """Reward and driving-metric curves: the running mean (the paper's window) of each seed,
+    then their mean with a bootstrap 95 % interval across seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -122,27 +137,35 @@ def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = ""
     for r in runs:
         if r.evals and all("step" in e for e in r.evals):
             groups.setdefault(r.label, []).append(r)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for label, rs in sorted(groups.items()):
-        steps = sorted({int(e["step"]) for r in rs for e in r.evals})
-        curves = []
-        for r in rs:
-            s = np.array([e["step"] for e in r.evals], dtype=float)
-            v = smooth(np.array([e["episode_return"] for e in r.evals], dtype=float), window)
-            curves.append(np.interp(steps, s, v, right=np.nan))
-        c = np.array(curves)
-        mean = np.nanmean(c, axis=0)
-        ax.plot(steps, mean, label=f"{label} (n={len(rs)})")
-        if len(rs) > 1:
-            ax.fill_between(steps, np.nanmin(c, axis=0), np.nanmax(c, axis=0), alpha=0.2)
-    ax.set_xlabel("environment steps")
-    ax.set_ylabel(f"eval return (running mean, window {window})")
-    ax.set_title(title or "evaluation return")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    keys = [(k, name) for k, name in CURVE_KEYS
+            if any(k in e for rs in groups.values() for r in rs for e in r.evals)]
+    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 3.8), squeeze=False)
+    for ax, (key, name) in zip(axes[0], keys, strict=True):
+        for label, rs in sorted(groups.items()):
+            steps = sorted({int(e["step"]) for r in rs for e in r.evals})
+            curves = []
+            for r in rs:
+                rows = [e for e in r.evals if key in e and e[key] is not None]
+                if not rows:
+                    continue
+                s = np.array([e["step"] for e in rows], dtype=float)
+                v = smooth(np.array([e[key] for e in rows], dtype=float), window)
+                curves.append(np.interp(steps, s, v, right=np.nan))
+            if not curves:
+                continue
+            c = np.array(curves)
+            line, = ax.plot(steps, np.nanmean(c, axis=0), label=f"{label} (n={len(curves)})")
+            if len(curves) > 1:
+                lo, hi = bootstrap_band(c)
+                ax.fill_between(steps, lo, hi, alpha=0.2, color=line.get_color())
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel(f"{name} (running mean, window {window})")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(title or "evaluations: mean and bootstrap 95 % interval across seeds", fontsize=9)
     fig.tight_layout()
     tmp = out_png.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=100)
     plt.close(fig)
     os.replace(tmp, out_png)
 

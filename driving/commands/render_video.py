@@ -4,7 +4,8 @@
     duckdrive render checkpoint=controller map=town
 
 One H.264 mp4 per episode (camera | top-down, speed, lane distance, reward and
-each reward term written on the frame), a short GIF of the first episode, and a
+each reward term written on the frame), a per-step trace PNG per episode (lateral and
+heading error, v, omega against time), a short GIF of the first episode, and a
 metrics.json with the driving metrics of every episode.
 """
 
@@ -18,6 +19,7 @@ import hydra
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
+from driving.analysis.trace import EpisodeTrace
 from driving.commands import CONFIG_PATH
 from driving.experts import ExpertPolicy
 from driving.files import write_text
@@ -47,11 +49,26 @@ def main(cfg: DictConfig) -> None:
     policy, env = policy_and_env(cfg)
     video = EpisodeVideo(out, int(cfg.fps), int(cfg.gif_frames) if cfg.gif else 0,
                          float(cfg.gif_scale))
+    traces: list[EpisodeTrace] = []
+
+    def on_episode(k: int):
+        """The video's frames and the per-step trace of episode k."""
+        write_step, _ = video.begin(k)
+        traces.append(EpisodeTrace())
+
+        def on_step(env, info, reward, total):
+            write_step(env, info, reward, total)
+            traces[-1].on_step(env, info, reward, total)
+
+        return on_step, None
+
     try:
-        summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), video.begin)
+        summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), on_episode)
     finally:
         video.close()
         env.close()
+    for k, trace in enumerate(traces):
+        trace.save(out / f"episode_{k:02d}_trace.png", f"{cfg.checkpoint}: episode {k}")
     for k, r in enumerate(records):
         log.info("episode %d: %d steps, return %.1f, %.2f m along the lane, %d laps", k,
                  r["episode_length"], r["episode_return"], r.get("lane_distance_m", 0.0),
