@@ -11,8 +11,8 @@ import pytest
 
 import driving.files
 from driving import checkpoint
-from driving.training import logger
 from driving.files import JsonlError, atomic_write, read_jsonl, write_text
+from driving.training import logger
 
 
 def test_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
