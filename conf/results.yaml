@@ -51,7 +51,7 @@ rows:
   "Raw CNN TD3 (paper settings), lane reward": [paper_pixels_s0, paper_pixels_s1, paper_pixels_s2]
 generalisation:
   maps: [zigzag, loop, town]
-  episodes: 10
+  episodes: 5
   rows: ["State TD3 (recipe, control)", "Encoded TD3 (recipe), lane reward", "Raw CNN TD3 (recipe), lane reward"]
 gifs: true
 hydra:
