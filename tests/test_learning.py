@@ -293,3 +293,12 @@ def test_wandb_offline_run_carries_the_evaluation_video(tmp_path, monkeypatch):
     ws.train()
     media = list((tmp_path / "wandb").rglob("*.mp4"))
     assert frames["n"] >= 1 and media, "the offline wandb run holds the evaluation video"
+
+
+def test_tensorboard_logger_writes_the_same_scalars(tmp_path):
+    pytest.importorskip("tensorboard")
+    cfg = config("env=pendulum", "logger=tensorboard", "train.total_steps=60", "train.start_steps=30",
+                 "algo.batch_size=8", "algo.vector_hidden=[8,8]", "eval.every=60", "eval.episodes=1",
+                 "eval.video=false", "checkpoint.every=60")
+    Workspace(cfg, run_dir=tmp_path).train()
+    assert list((tmp_path / "tensorboard").glob("events.out.tfevents.*"))

@@ -97,6 +97,16 @@ class Logger:
         self._wandb_run = None
         if cfg.get("wandb", True):
             self._wandb_run = self._init_wandb(cfg, config, resume=resume_step is not None)
+        self._tensorboard = self._init_tensorboard() if cfg.get("tensorboard", False) else None
+
+    def _init_tensorboard(self):
+        """The same scalars as event files in tensorboard/ (optional: needs the tensorboard package)."""
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError as err:
+            raise ImportError("logger=tensorboard needs the tensorboard package: "
+                              "pip install tensorboard") from err
+        return SummaryWriter(log_dir=str(self.run_dir / "tensorboard"))
 
     def _drop_after(self, step: int) -> None:
         """A resumed run repeats the steps after its checkpoint: forget their records.
@@ -143,6 +153,10 @@ class Logger:
         f.flush()
         if self._wandb_run is not None:
             self._wandb_run.log(self._wandb_payload(kind, metrics, step), step=int(step))
+        if self._tensorboard is not None:
+            for key, value in metrics.items():
+                if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+                    self._tensorboard.add_scalar(f"{kind}/{key}", value, int(step))
 
     def _wandb_payload(self, kind: str, metrics: dict[str, Any], step: int) -> dict[str, Any]:
         """Scalars under `kind/`, and an evaluation's video (a path relative to the run) as
@@ -163,6 +177,9 @@ class Logger:
     def close(self) -> None:
         for f in self._files.values():
             f.close()
+        if self._tensorboard is not None:
+            self._tensorboard.close()
+            self._tensorboard = None
         if self._wandb_run is not None:
             self._wandb_run.finish()
             self._wandb_run = None
