@@ -48,7 +48,7 @@ rows:
   "Encoded TD3 (paper settings), lane reward": [paper_encoded_s0, paper_encoded_s1, paper_encoded_s2]
   "Raw CNN TD3 (recipe), lane reward": [pixels_s0, pixels_s1, pixels_s2]
   "Raw CNN TD3 (recipe), tile penalty": [pixels_tile_s0, pixels_tile_s1, pixels_tile_s2]
-  "Raw CNN TD3 (paper settings), lane reward": [paper_pixels_s0, paper_pixels_s1, paper_pixels_s2]
+  "Encoded TD3 (recipe, no speed floor: wheels in [0, 1])": [encoded_free_speed_s0]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
