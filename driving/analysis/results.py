@@ -57,17 +57,20 @@ def trained_steps(run: Path) -> int:
 def evaluate_run(run: Path, protocol: dict, map_name: str | None = None) -> dict[str, Any]:
     """The run's best.pt under `protocol` (cached in the run folder)."""
     cache = run / f"report_eval_{map_name or 'own'}.json"
+    path = resolve_checkpoint(run)
+    identity = {"file": path.name, "bytes": path.stat().st_size, "mtime_ns": path.stat().st_mtime_ns}
     if cache.exists():
         saved = json.loads(cache.read_text())
-        if saved.get("protocol") == protocol:
+        if saved.get("protocol") == protocol and saved.get("identity", identity) == identity:
             return saved
-    policy = load_policy(resolve_checkpoint(run))
+    policy = load_policy(path)
     env = policy.make_env(None, protocol["max_episode_steps"], **({"map": map_name} if map_name else {}))
     try:
         summary, records = evaluate(env, policy, protocol["episodes"], protocol["seed"])
     finally:
         env.close()
-    result = {"protocol": protocol, "checkpoint": policy.checkpoint.name, "step": policy.step,
+    result = {"protocol": protocol, "identity": identity, "checkpoint": policy.checkpoint.name,
+              "step": policy.step,
               "train_steps": trained_steps(run), "wall_min": wall_minutes(run),
               "summary": summary, "episodes": records}
     write_text(cache, json.dumps(result, indent=1, default=float))
