@@ -106,6 +106,8 @@ def table(rows: dict[str, list[dict]]) -> str:
         wall = _cell([r["wall_min"] for r in results if "wall_min" in r], "{:.0f}") if any(
             "wall_min" in r for r in results) else "-"
         cells = [_cell([r["summary"][key] for r in results], fmt) for key, _, fmt in COLUMNS]
+        if len(results) > 1:  # with three seeds, the seeds say more than an interval does
+            cells[0] += " (" + "/".join(f"{r['summary']['success']:.0%}" for r in results) + ")"
         lines.append(f"| {name} | {len(results)} | {budget} | {best_at} | {wall} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -179,7 +181,8 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     parts = [f"# {title}", notes.strip(),
              f"Protocol: best.pt of each run, {protocol['episodes']} episodes from the seeded starts of "
              f"seed {protocol['seed']} (the same poses for every row), {protocol['max_episode_steps']} "
-             "steps each. Cells: mean ± 95 % interval across seeds (Student t).",
+             "steps each. Cells: mean ± 95 % interval across seeds (Student t; with three seeds it is "
+             "wide, and a rate's interval can pass 0 % or 100 %), each seed's lap rate in brackets.",
              table(results), "![learning curves](curves.png)"]
     if maps and generalise:
         away = {**protocol, "episodes": int(generalise_episodes or protocol["episodes"])}
