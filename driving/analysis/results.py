@@ -148,7 +148,10 @@ def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: d
     """A GIF of the first evaluation episode of the row's median seed (by lane metres)."""
     order = np.argsort([r["summary"]["lane_distance_m"] for r in results])
     run = runs[int(order[len(order) // 2])]
-    policy = load_policy(resolve_checkpoint(run))
+    source = resolve_checkpoint(run)
+    if out_gif.exists() and out_gif.stat().st_mtime > source.stat().st_mtime:
+        return out_gif  # drawn from this very checkpoint already
+    policy = load_policy(source)
     env = policy.make_env("rgb_array", protocol["max_episode_steps"])
     with tempfile.TemporaryDirectory() as tmp:
         video = EpisodeVideo(tmp, fps=30, gif_frames=150, gif_scale=0.35, gif_every=4)
