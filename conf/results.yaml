@@ -54,6 +54,59 @@ generalisation:
   episodes: 5
   rows: ["State TD3 (recipe, control)", "Encoded TD3 (recipe), lane reward", "Raw CNN TD3 (recipe), lane reward"]
 gifs: true
+conclusions: |
+  ## What the runs say (written for the runs above)
+
+  **Do agents drive?** Yes, with the recipe. The state control and the encoded agents drive
+  about two laps of large_loop in every 1000-step evaluation episode, in 3 of 3 seeds each, and
+  never leave the road. The state agents had their best checkpoint at 10,000 steps (about 3
+  minutes into a run), the encoded agents at 5,000-10,000 steps. With the paper's settings
+  (the -1000 terminal value that replaces the step's reward, wheels in [0, 1], beta 10), the
+  same encoded TD3 on the same encoder and budget does not drive (the paper-settings row): it
+  stays near its start pose, as the first session's presets did.
+
+  **Raw CNN or embeddings?** Embeddings, by a wide margin on this CPU, at an equal budget of
+  15,000 env steps: the encoded agents lap in every episode of all 3 seeds; the raw-CNN agent
+  (one seed: its run took about 40 minutes against about 13 for an encoded one) laps in 40 %
+  of its episodes and leaves the road in the rest, with its curve still rising at the end of
+  the budget. This agrees with the paper's reason to pretrain (a smaller state space makes
+  the agent cheaper to train), and goes further than its claim (the same reward as pixels):
+  here, at this budget, only the embeddings get there. One pixel seed is too few to say how
+  far behind the raw CNN is; what it would reach at the paper's 300,000 steps was not run.
+
+  **Does the tile penalty help?** No: it makes the agent leave the lane, in 3 of 3 encoded
+  seeds and in the pixel seed. With delta 0.2 and R 500, entering a new tile is worth +100
+  while every further step on it costs 0.2 per step already spent there, so ending the
+  episode on the next tile beats driving on; the encoded agents drive straight (|omega|
+  about 0 in two seeds) onto the next tile and off the road within 0.9-1.4 m. This is the
+  paper's own finding (section 4.4: "ending the series of trajectories as soon as possible
+  and leaving the lane"), reproduced with the recipe's reward otherwise unchanged.
+
+  **Generalisation (never measured in the paper).** Trained on large_loop only, the state and
+  encoded agents lap `loop` in every episode and `town` (3-way and 4-way intersections) in
+  60-80 % of them. `zigzag` is an open road that ends: the PD expert and the state agents
+  drive to its end and off (about 3 m from the seeded starts); two of the three encoded
+  agents instead turn around in the lane at the dead end and drive back, which the lap
+  counter scores as laps. The raw-CNN agent does not carry over (0 % on loop).
+
+  **Targets of the learning issue.** State TD3: met (100 % of 20 episodes, 3 of 3 seeds,
+  about 3 minutes to the best checkpoint, 7-11 minutes per 30,000-step run under a load of
+  3-5). Encoded TD3: laps met (100 %, 3 of 3) and |omega| <= 1 rad/s met (0.6-0.9), mean
+  |lateral| <= 2 cm not met (2.4-4.3 cm; the state control's is 1.8 cm), the 30-minute
+  budget met (frames 2.5 min + pretraining 10.5 min + TD3 12.5-15 min). Raw CNN: not met
+  (40 % laps after 15,000 steps, 40 min; the 3-hour run was not made). The paper's 300,000
+  encoded steps in 60 minutes: not met; at the 15,000 steps per 12.5 minutes measured here
+  they would take about 4 hours on this CPU. Overlapped collection: 1.22x the sequential loop
+  for encoded runs and 0.75x for state runs, measured with two other trainings on the two
+  cores (docs/benchmarks/train.json), short of 1.6x.
+
+  **Not done, and why.** The per-lever ablations (reward scale, speed floor, warm-up from the
+  expert, exploration schedule, n-step returns, frame skip, LayerNorm on the embedding, DrQ
+  augmentation and frame stacks, batch size and learning rates, an autoencoder with a
+  lane-pose head) at 3 seeds each: the CPU held two trainings at a time for the whole session
+  and the rows above used it all. The recipe is the first configuration measured to work
+  (the issue's own probe), not the result of those ablations; which of its changes matter is
+  open.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}

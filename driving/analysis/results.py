@@ -198,8 +198,9 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
             parts += [f"### {map_name}", table(gen)]
     if gifs:
         parts.append("## The median seed of each row")
-        for k, (name, runs) in enumerate(rows.items()):
-            gif = median_gif(runs, results[name], out / f"row_{k:02d}.gif", protocol)
+        for name, runs in rows.items():
+            slug = "".join(c if c.isalnum() else "_" for c in name.lower()).strip("_")
+            gif = median_gif(runs, results[name], out / f"{slug[:60]}.gif", protocol)
             parts.append(f"**{name}**\n\n![{name}]({gif.name})")
     parts.append(conclusions.strip())
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
