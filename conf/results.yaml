@@ -36,7 +36,12 @@ notes: |
   actor and critic (the critic trains it), bf16 autocast, channels_last, one update per two env
   steps. The paper's settings: -1000 terminal values that replace the step's reward, wheels in
   [0, 1], beta 10, the modified critic. Budgets: 30,000 env steps for the state control,
-  15,000 for every encoded and pixel row (the paper trained 300,000).
+  15,000 for every encoded and pixel row (the paper trained 300,000). encoded_s0 was launched
+  with a 30,000-step budget and stopped at its 15,000-step checkpoint (nothing in a run depends
+  on its budget before it ends). The curves are the training-time evaluations (5 or 10
+  episodes): state_s0's ran 500-step episodes (the recipe's 1000-step evaluations came after
+  it), so its lane metres sit at half of the others'; every number in the tables comes from the
+  one 1000-step protocol below.
 protocol:
   episodes: 20
   seed: 1000000
@@ -62,8 +67,13 @@ conclusions: |
   never leave the road. The state agents had their best checkpoint at 10,000 steps (about 3
   minutes into a run), the encoded agents at 5,000-10,000 steps. With the paper's settings
   (the -1000 terminal value that replaces the step's reward, wheels in [0, 1], beta 10), the
-  same encoded TD3 on the same encoder and budget does not drive (the paper-settings row): it
-  stays near its start pose, as the first session's presets did.
+  same encoded TD3 on the same encoder and budget does not drive (the paper-settings row, 2
+  seeds): it creeps 0.1-1.9 m in 1000 steps without leaving the road, the "stand still at the
+  lane centre" optimum that a -1000 replacement makes safest, as the first session's presets
+  showed. **Without the speed floor** (wheels in [0, 1], the agent chooses its speed; one seed)
+  the recipe's agent drives faster, not slower: about 1.1 m/s (the wheels' top speed is 1.2),
+  34.5 m per episode, laps in 90 % of the episodes with 1.8 cm mean |lateral|, but with
+  |omega| 1.8 rad/s (steering harder at speed) and 10 % of its episodes ending off the road.
 
   **Raw CNN or embeddings?** Embeddings, by a wide margin on this CPU, at an equal budget of
   15,000 env steps: the encoded agents lap in every episode of all 3 seeds; the raw-CNN agent
@@ -87,7 +97,8 @@ conclusions: |
   60-80 % of them. `zigzag` is an open road that ends: the PD expert and the state agents
   drive to its end and off (about 3 m from the seeded starts); two of the three encoded
   agents instead turn around in the lane at the dead end and drive back, which the lap
-  counter scores as laps. The raw-CNN agent does not carry over (0 % on loop).
+  counter scores as laps. The raw-CNN agent (one seed, 40 % laps at home) does not carry
+  over to `loop` (0.6 m) and laps 40 % of `town`.
 
   **Targets of the learning issue.** State TD3: met (100 % of 20 episodes, 3 of 3 seeds,
   about 3 minutes to the best checkpoint, 7-11 minutes per 30,000-step run under a load of
