@@ -1,4 +1,4 @@
-# python scripts/collect_frames.py collect.out_dir=/work/data/frames
+# python scripts/collect_frames.py collect.out_dir=DATA/frames
 # Camera frames for pretraining the autoencoder (seed 003, section 3.3.2): random
 # actions for total_frames steps, a teleport to a random drivable pose every
 # teleport_every steps, frames written in uint8 shards split train/val by shard.

@@ -1,4 +1,4 @@
-# python scripts/pretrain_autoencoder.py pretrain.data_dir=/work/data/frames
+# python scripts/pretrain_autoencoder.py pretrain.data_dir=DATA/frames
 # The paper's autoencoder pretraining (seed 003, section 4.2): MSE, Adam at 2e-4,
 # 15 epochs. The best checkpoint (lowest validation MSE) is
 # <run dir>/checkpoints/best.pt: pass it as obs.checkpoint to scripts/train.py obs=encoded.
