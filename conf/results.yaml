@@ -107,9 +107,11 @@ conclusions: |
   budget met (frames 2.5 min + pretraining 10.5 min + TD3 12.5-15 min). Raw CNN: not met
   (40 % laps after 15,000 steps, 40 min; the 3-hour run was not made). The paper's 300,000
   encoded steps in 60 minutes: not met; at the 15,000 steps per 12.5 minutes measured here
-  they would take about 4 hours on this CPU. Overlapped collection: 1.22x the sequential loop
-  for encoded runs and 0.75x for state runs, measured with two other trainings on the two
-  cores (docs/benchmarks/train.json), short of 1.6x.
+  they would take about 4 hours on this CPU. Overlapped collection (env steps in a spawned worker
+  while the learner updates), whole-loop env steps/s against the sequential loop on a quiet
+  machine: 1.41x for encoded runs, 1.23x for pixels, 1.01x for state (whose env step is a
+  sixth of its update, so there is little to hide), short of 1.6x; with two other trainings
+  on the cores it was 1.22x for encoded runs (docs/benchmarks/train.json).
 
   **Not done, and why.** The per-lever ablations (reward scale, speed floor, warm-up from the
   expert, exploration schedule, n-step returns, frame skip, LayerNorm on the embedding, DrQ
