@@ -67,8 +67,8 @@ conclusions: |
   never leave the road. The state agents had their best checkpoint at 10,000 steps (about 3
   minutes into a run), the encoded agents at 5,000-10,000 steps. With the paper's settings
   (the -1000 terminal value that replaces the step's reward, wheels in [0, 1], beta 10), the
-  same encoded TD3 on the same encoder and budget does not drive (the paper-settings row, 2
-  seeds): it creeps 0.1-1.9 m in 1000 steps without leaving the road, the "stand still at the
+  same encoded TD3 on the same encoder and budget does not drive (the paper-settings row, 3
+  seeds): it creeps 0.1-1.9 m in 1000 steps, mostly without leaving the road, the "stand still at the
   lane centre" optimum that a -1000 replacement makes safest, as the first session's presets
   showed. **Without the speed floor** (wheels in [0, 1], the agent chooses its speed; one seed)
   the recipe's agent drives faster, not slower: about 1.1 m/s (the wheels' top speed is 1.2),
