@@ -97,6 +97,16 @@ def _worker_env(env_cfg: dict, reward_cfg: Any, obs_cfg: dict) -> gym.Env:
     return make_env(env_cfg, reward_cfg, obs_cfg)
 
 
+def run_env(config: dict, run_dir: Path, render_mode: str | None = None,
+            max_episode_steps: int | None = None, **env_kwargs: Any) -> gym.Env:
+    """A saved run's env from its resolved config (env_kwargs and max_episode_steps override it)."""
+    env_cfg = dict(config["env"])
+    env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
+    if max_episode_steps is not None:
+        env_cfg["max_episode_steps"] = int(max_episode_steps)
+    return make_env(env_cfg, config.get("reward"), run_obs(config, run_dir), render_mode)
+
+
 def make_vector_env(env_cfg: Any, reward_cfg: Any, obs_cfg: Any, num_envs: int,
                     asynchronous: bool = True) -> gym.vector.VectorEnv:
     """num_envs copies of make_env's env; each worker builds its own from plain config.
@@ -144,12 +154,8 @@ class LoadedPolicy:
     def make_env(self, render_mode: str | None = None, max_episode_steps: int | None = None,
                  **env_kwargs: Any) -> gym.Env:
         """The env this policy was trained on (env_kwargs override its kwargs, e.g. map)."""
-        env_cfg = dict(self.config["env"])
-        env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
-        if max_episode_steps is not None:
-            env_cfg["max_episode_steps"] = int(max_episode_steps)
-        return make_env(env_cfg, self.config.get("reward"),
-                        run_obs(self.config, self.checkpoint.parent.parent), render_mode)
+        return run_env(self.config, self.checkpoint.parent.parent, render_mode, max_episode_steps,
+                       **env_kwargs)
 
 
 def resolve_checkpoint(path: str | Path, name: str = "best.pt") -> Path:
@@ -183,7 +189,4 @@ def make_env_from_run(run_dir: str | Path, render_mode: str | None = None, **env
     from driving import checkpoint
 
     path = resolve_checkpoint(run_dir)
-    config = checkpoint.load(path)["config"]
-    env_cfg = dict(config["env"])
-    env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
-    return make_env(env_cfg, config.get("reward"), run_obs(config, path.parent.parent), render_mode)
+    return run_env(checkpoint.load(path)["config"], path.parent.parent, render_mode, None, **env_kwargs)
