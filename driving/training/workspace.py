@@ -242,9 +242,11 @@ class Workspace:
     def evaluate(self, episodes: int | None = None, final: bool = False) -> dict[str, float]:
         """Episodes without exploration noise from fixed seeded starts (the same each time)."""
         n = int(episodes or self.cfg.eval.episodes)
-        starts = self.eval_metrics.starts(self.eval_env, n, self.eval_seed)
-        if not final:
-            self._eval_starts = self._eval_starts or starts
+        if final:
+            starts = self.eval_metrics.starts(self.eval_env, n, self.eval_seed)
+        else:  # drawn once: every training-time evaluation meets the same starts
+            if self._eval_starts is None:
+                self._eval_starts = self.eval_metrics.starts(self.eval_env, n, self.eval_seed)
             starts = self._eval_starts
         name = f"{'final' if final else 'step'}_{self.step:08d}"
 
