@@ -28,6 +28,9 @@ collect:
   controller:
     _target_: driving.experts.LaneFollowingController
     speed: 0.5
+  # Reset the env before every teleport: with env.kwargs.randomize.enabled=true each
+  # segment gets its own appearance (otherwise one per shard and per termination).
+  reset_every_segment: false
   progress: true
 
 # Teleports draw poses this far from the lane centre and lane heading (env.sample_pose):

@@ -170,6 +170,31 @@ def test_collection_resumes_after_interruption(tmp_path, monkeypatch):
             np.testing.assert_array_equal(a[key], b[key])
 
 
+
+def test_a_randomised_collection_can_draw_an_appearance_per_segment(tmp_path, monkeypatch):
+    from driving.envs.lane_following import LaneFollowingEnv
+
+    resets, real_reset = [], LaneFollowingEnv.reset
+
+    def counted(self, **kwargs):
+        resets.append(1)
+        return real_reset(self, **kwargs)
+
+    monkeypatch.setattr(LaneFollowingEnv, "reset", counted)
+    settings = ("collect.total_frames=40", "collect.shard_size=40", "collect.val_fraction=0.0",
+                "collect.teleport_every=10", "collect.maps=[loop]",
+                "collect.controller_fraction=1.0", "env.kwargs.randomize.enabled=true")
+    collect_frames.collect(collect_cfg(tmp_path / "once", *settings))
+    once = len(resets)
+    resets.clear()
+    collect_frames.collect(collect_cfg(tmp_path / "each", *settings,
+                                       "collect.reset_every_segment=true"))
+    assert len(resets) >= once + 3  # four segments: three more resets, three more draws
+    a = read_shard(tmp_path / "once" / "train" / "shard_00000.npz")["frames"]
+    b = read_shard(tmp_path / "each" / "train" / "shard_00000.npz")["frames"]
+    np.testing.assert_array_equal(a[:10], b[:10])  # the first segment is drawn as before
+    assert not np.array_equal(a[10:], b[10:])
+
 # -- pretraining -------------------------------------------------------------------------
 def test_two_epoch_pretraining_lowers_the_loss(frames_dir, tmp_path):
     cfg = compose_cfg("pretrain", f"pretrain.data_dir={frames_dir}", "pretrain.epochs=2",

@@ -43,7 +43,9 @@ def _settings(cfg: DictConfig) -> dict[str, Any]:
             "controller_fraction": float(c.controller_fraction),
             "controller": OmegaConf.to_container(c.controller, resolve=True),
             "env": OmegaConf.to_container(cfg.env, resolve=True),
-            "frame_shape": [int(cfg.obs.height), int(cfg.obs.width), 3]}
+            "frame_shape": [int(cfg.obs.height), int(cfg.obs.width), 3],
+            # only when on, so collections made before the option keep their manifest
+            **({"reset_every_segment": True} if c.get("reset_every_segment") else {})}
 
 
 def _frame_record(env) -> tuple:
@@ -56,8 +58,14 @@ def _frame_record(env) -> tuple:
 
 
 def collect_shard(envs: dict[str, Any], size: int, rng: np.random.Generator,
-                  teleport_every: int, controller_fraction: float, controller) -> dict:
-    """`size` frames: teleport, then drive teleport_every steps; repeat."""
+                  teleport_every: int, controller_fraction: float, controller,
+                  reset_every_segment: bool = False) -> dict:
+    """`size` frames: teleport, then drive teleport_every steps; repeat.
+
+    reset_every_segment: reset the env (seeded from rng) before each teleport, so a
+    randomised env (env.kwargs.randomize) draws a new appearance for every segment
+    instead of once per shard and per termination.
+    """
     for env in envs.values():
         env.reset(seed=int(rng.integers(2**31)))
     names = sorted(envs)
@@ -69,6 +77,8 @@ def collect_shard(envs: dict[str, Any], size: int, rng: np.random.Generator,
         if new_segment or t % teleport_every == 0:
             name = names[int(rng.integers(len(names)))]
             env = envs[name]
+            if reset_every_segment and not new_segment:
+                env.reset(seed=int(rng.integers(2**31)))
             obs = env.unwrapped.teleport(*env.unwrapped.sample_pose(rng))
             controller.reset()
             source = "controller" if rng.random() < controller_fraction else "random"
@@ -126,7 +136,8 @@ def collect(cfg: DictConfig) -> dict[str, Any]:
                 n = min(size, total - k * size)
                 rng = np.random.default_rng([int(cfg.seed), k])
                 shard = collect_shard(envs, n, rng, int(c.teleport_every),
-                                      float(c.controller_fraction), controller)
+                                      float(c.controller_fraction), controller,
+                                      bool(c.get("reset_every_segment", False)))
                 path = write_shard(shard_path(root, k, val_fraction), **shard)
                 bar.update(n)
                 log.debug("wrote %s", path)
