@@ -302,3 +302,38 @@ def test_tensorboard_logger_writes_the_same_scalars(tmp_path):
                  "eval.video=false", "checkpoint.every=60")
     Workspace(cfg, run_dir=tmp_path).train()
     assert list((tmp_path / "tensorboard").glob("events.out.tfevents.*"))
+
+
+def test_expert_warmup_fills_the_replay_with_driving_and_random_does_not(tmp_path):
+    """train.warmup.policy=expert: the PD expert (plus noise) drives the first start_steps."""
+    steps = ("train.total_steps=80", "train.start_steps=80", "eval.every=1000",
+             "checkpoint.every=1000", "eval.final_episodes=0")
+    kept = {}
+    for policy in ("random", "expert"):
+        run = Workspace(config(*TINY_STATE, *steps, f"train.warmup.policy={policy}",
+                               "train.warmup.noise=0.1", f"hydra.run.dir={tmp_path / policy}"),
+                        tmp_path / policy)
+        run.train()
+        buffer = run.replay.buffers[0]
+        kept[policy] = (buffer.terminated[:buffer._filled].sum(), buffer.reward[:buffer._filled].mean())
+        run.close()
+    # The expert stays on the road for 80 steps (40-step episodes truncate); random actions leave it.
+    assert kept["expert"][0] == 0 and kept["random"][0] > 0
+    assert kept["expert"][1] > kept["random"][1]
+
+
+def test_expert_warmup_needs_the_in_process_env():
+    from driving.training.schema import validate
+
+    with pytest.raises(ValueError, match="train.warmup.policy=expert .* train.num_envs=1"):
+        validate(config(*TINY_STATE, "train.warmup.policy=expert", "train.num_envs=2"))
+    with pytest.raises(ValueError, match="train.warmup.policy must be random or expert"):
+        validate(config(*TINY_STATE, "train.warmup.policy=pd"))
+
+
+def test_n_step_training_runs_and_records_the_setting(tmp_path):
+    run = Workspace(config(*TINY_STATE, "replay.n_step=3", f"hydra.run.dir={tmp_path}"), tmp_path)
+    run.train()
+    assert run.replay.buffers[0].n_step == 3 and run.config["replay"]["n_step"] == 3
+    assert run.replay.sample(8).discount is not None
+    run.close()

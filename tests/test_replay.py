@@ -106,3 +106,75 @@ def test_state_dict_round_trip():
         np.testing.assert_array_equal(x, y)
     with pytest.raises(ValueError, match="capacity"):
         ReplayBuffer((4, 5, 3), np.uint8, 2, capacity=10).load_state_dict(state)
+
+
+# -- n-step returns ----------------------------------------------------------------------
+def n_step_targets(episodes: list[tuple[int, str]], n: int, gamma: float) -> dict[int, tuple]:
+    """By hand: for each transition t, (return, t of the bootstrap frame, terminated, gamma^k)."""
+    out, t = {}, 0
+    for length, end in episodes:
+        first = t
+        for k in range(length):
+            s = first + k
+            ret, disc, last = 0.0, 1.0, s
+            for j in range(n):
+                if s + j >= first + length:
+                    break
+                ret += disc * (s + j)  # reward of transition s + j is s + j
+                disc *= gamma
+                last = s + j
+                if end == "terminated" and s + j == first + length - 1:
+                    break
+            term = end == "terminated" and last == first + length - 1
+            out[s] = (ret, last + 1, term, disc)
+        t = first + length + 1
+    return out
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_n_step_returns_stop_at_episode_ends(n):
+    episodes = [(4, "terminated"), (2, "truncated"), (6, "terminated"), (3, "truncated")]
+    gamma = 0.9
+    buffer = ReplayBuffer((4, 5, 3), np.uint8, 2, capacity=100, n_step=n, discount=gamma)
+    fill(buffer, episodes)
+    want = n_step_targets(episodes, n, gamma)
+    batch = buffer.sample(2000)
+    for t, ret, nxt, term, disc in zip(batch.action[:, 0].astype(int), batch.reward,
+                                       batch.next_obs[:, 0, 0, 0], batch.terminated, batch.discount,
+                                       strict=True):
+        w = want[t]
+        assert ret == pytest.approx(w[0], rel=1e-6), t
+        assert nxt == w[1] and bool(term) == w[2], t
+        assert disc == pytest.approx(w[3], rel=1e-6), t
+    assert set(batch.action[:, 0].astype(int)) == set(want)
+
+
+def test_n_step_stops_at_the_newest_frame_of_an_open_episode():
+    buffer = ReplayBuffer((4, 5, 3), np.uint8, 2, capacity=100, n_step=3, discount=0.5)
+    buffer.start_episode(frame(0))
+    buffer.add(np.zeros(2, np.float32), 1.0, frame(1), terminated=False, truncated=False)
+    buffer.add(np.ones(2, np.float32), 2.0, frame(2), terminated=False, truncated=False)
+    batch = buffer.sample(200)
+    first = batch.action[:, 0] == 0
+    assert np.allclose(batch.reward[first], 1.0 + 0.5 * 2.0)  # two transitions exist, not three
+    assert np.all(batch.next_obs[first][:, 0, 0, 0] == 2) and np.allclose(batch.discount[first], 0.25)
+    assert np.allclose(batch.reward[~first], 2.0) and np.allclose(batch.discount[~first], 0.5)
+
+
+def test_one_step_batches_carry_no_discount_and_agents_use_the_given_one():
+    from driving.agents.td3 import TD3Agent
+
+    buffer = ReplayBuffer((3,), np.float32, 2, capacity=50)
+    fill_vectors = [(np.zeros(3, np.float32), 1.0)] * 5
+    buffer.start_episode(np.zeros(3, np.float32))
+    for obs, r in fill_vectors:
+        buffer.add(np.zeros(2, np.float32), r, obs, terminated=False, truncated=False)
+    assert buffer.sample(4).discount is None
+    torch.manual_seed(0)
+    agent = TD3Agent(obs_shape=(3,), obs_kind="vector", action_low=[-1, -1], action_high=[1, 1])
+    reward, next_obs = torch.ones(4, 1), torch.zeros(4, 3)
+    terminated = torch.zeros(4, 1)
+    q_default = agent.target_q(reward, next_obs, terminated)
+    q_zero = agent.target_q(reward, next_obs, terminated, torch.zeros(4, 1))
+    assert torch.allclose(q_zero, reward)  # gamma^k = 0: nothing bootstrapped
+    assert not torch.allclose(q_default, q_zero)

@@ -29,6 +29,7 @@ class Batch(Protocol):
     reward: np.ndarray
     next_obs: np.ndarray
     terminated: np.ndarray
+    # optional: `discount` (B,), the per-transition bootstrap discount of an n-step replay
 
 
 def _float_state(modules: Iterable[nn.Module]) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
@@ -117,9 +118,10 @@ class DDPGAgent:
     # -- learning -------------------------------------------------------------------------
     @torch.no_grad()
     def target_q(self, reward: torch.Tensor, next_obs: torch.Tensor,
-                 terminated: torch.Tensor) -> torch.Tensor:
+                 terminated: torch.Tensor, discount: torch.Tensor | None = None) -> torch.Tensor:
         """r + discount * Q'(s', a'), bootstrapping through truncation (time limits)
-        and never through termination. Shapes (B, 1)."""
+        and never through termination. Shapes (B, 1); `discount` per transition (an n-step
+        replay's gamma^k) or None for self.discount."""
         with self._autocast():
             next_features = self.encoder_target(next_obs)
             next_action = self.actor_target(next_features)
@@ -128,7 +130,8 @@ class DDPGAgent:
                     -self.noise_clip, self.noise_clip)
                 next_action = (next_action + noise).clamp(-1, 1)
             next_q = self.critic_target(next_features, next_action).min(dim=0).values
-        return reward + self.discount * (1.0 - terminated) * next_q.float()
+        gamma = self.discount if discount is None else discount
+        return reward + gamma * (1.0 - terminated) * next_q.float()
 
     def update(self, batch: Batch) -> dict[str, float | torch.Tensor]:
         """One critic step (and every policy_delay-th an actor and target step); metrics are
@@ -138,7 +141,10 @@ class DDPGAgent:
         action = (to_device(batch.action, self.device) - self._action_mid) / self._action_scale
         reward = to_device(batch.reward, self.device, torch.float32).view(-1, 1)
         terminated = to_device(batch.terminated, self.device, torch.float32).view(-1, 1)
-        target_q = self.target_q(reward, next_obs, terminated)
+        discount = getattr(batch, "discount", None)
+        if discount is not None:
+            discount = to_device(discount, self.device, torch.float32).view(-1, 1)
+        target_q = self.target_q(reward, next_obs, terminated, discount)
 
         with self._autocast():
             features = self.encoder(obs)

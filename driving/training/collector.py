@@ -81,6 +81,17 @@ class Collector:
     def random_actions(self) -> np.ndarray:
         return np.stack([self.action_space.sample() for _ in range(self.num_envs)])
 
+    def expert_actions(self, expert: Any, noise: float, rng: np.random.Generator) -> np.ndarray:
+        """The scripted expert's action for the in-process env, plus Gaussian noise of std
+        `noise` half-widths of the action space, clipped to it; shape (1, action_dim)."""
+        if self.env is None:
+            raise RuntimeError("expert actions read the in-process env: train.num_envs=1, overlap=false")
+        low, high = self.action_space.low, self.action_space.high
+        action = np.asarray(expert.act(self.env), dtype=np.float64)
+        if noise > 0:
+            action = action + rng.normal(0.0, noise, action.shape) * (high - low) / 2
+        return np.clip(action, low, high).astype(np.float32)[None]
+
     def step_async(self, actions: np.ndarray) -> None:
         if isinstance(self.vector, gym.vector.AsyncVectorEnv):
             self.vector.step_async(actions)

@@ -31,6 +31,8 @@ class Batch(NamedTuple):
     reward: np.ndarray
     next_obs: np.ndarray
     terminated: np.ndarray
+    discount: np.ndarray | None = None
+    """Per-transition bootstrap discount (gamma^k of an n-step return); None: the agent's own."""
 
 
 def _obs_dtype(obs_dtype: Any) -> np.dtype:
@@ -40,9 +42,13 @@ def _obs_dtype(obs_dtype: Any) -> np.dtype:
 
 class ReplayBuffer:
     def __init__(self, obs_shape: tuple[int, ...], obs_dtype: Any, action_dim: int,
-                 capacity: int, seed: int = 0, max_memory_fraction: float = 0.9):
+                 capacity: int, seed: int = 0, max_memory_fraction: float = 0.9,
+                 n_step: int = 1, discount: float = 0.99):
         if capacity < 2:
             raise ValueError(f"replay capacity must be at least 2, got {capacity}")
+        if n_step < 1:
+            raise ValueError(f"replay n_step must be >= 1, got {n_step}")
+        self.n_step, self.discount = int(n_step), float(discount)
         self.obs_shape = tuple(obs_shape)
         self.obs_dtype = _obs_dtype(obs_dtype)
         self.capacity = int(capacity)
@@ -120,9 +126,32 @@ class ReplayBuffer:
         while bad.any():
             idx[bad] = self.rng.integers(0, self._filled, size=int(bad.sum()))
             bad = ~self.valid[idx]
+        if self.n_step > 1:
+            return self._n_step_batch(idx)
         next_idx = (idx + 1) % self.capacity
         return Batch(self.obs[idx], self.action[idx], self.reward[idx], self.obs[next_idx],
                      self.terminated[idx])
+
+    def _n_step_batch(self, idx: np.ndarray) -> Batch:
+        """n-step returns from slots idx: follow each episode's consecutive slots for up to
+        n transitions, stopping after a termination and at an episode's end (its final frame
+        starts no transition) or at the newest frame, then bootstrap with gamma^k."""
+        ret = self.reward[idx].astype(np.float64)
+        discount = np.full(len(idx), self.discount)
+        last = idx.copy()
+        going = self.terminated[idx] == 0
+        for _ in range(self.n_step - 1):
+            nxt = (last + 1) % self.capacity
+            going &= self.valid[nxt]
+            if not going.any():
+                break
+            ret[going] += discount[going] * self.reward[nxt[going]]
+            discount[going] *= self.discount
+            last[going] = nxt[going]
+            going &= self.terminated[nxt] == 0
+        return Batch(self.obs[idx], self.action[idx], ret.astype(np.float32),
+                     self.obs[(last + 1) % self.capacity], self.terminated[last],
+                     discount.astype(np.float32))
 
     # -- state -------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
@@ -169,12 +198,13 @@ class VectorReplay:
     """
 
     def __init__(self, num_envs: int, obs_shape: tuple[int, ...], obs_dtype: Any, action_dim: int,
-                 capacity: int, seed: int = 0):
+                 capacity: int, seed: int = 0, n_step: int = 1, discount: float = 0.99):
         if num_envs < 1:
             raise ValueError(f"replay: num_envs must be >= 1, got {num_envs}")
         per = max(2, int(capacity) // num_envs)
         seeds = [seed] if num_envs == 1 else [seed + k for k in range(num_envs)]
-        self.buffers = [ReplayBuffer(obs_shape, obs_dtype, action_dim, per, seed=s) for s in seeds]
+        self.buffers = [ReplayBuffer(obs_shape, obs_dtype, action_dim, per, seed=s, n_step=n_step,
+                                     discount=discount) for s in seeds]
         self.rng = np.random.default_rng([seed, num_envs])
 
     def __len__(self) -> int:
@@ -193,7 +223,8 @@ class VectorReplay:
         sizes = np.array([len(b) for b in self.buffers], dtype=np.float64)
         counts = self.rng.multinomial(batch_size, sizes / sizes.sum())
         parts = [b.sample(int(c)) for b, c in zip(self.buffers, counts, strict=True) if c > 0]
-        return Batch(*(np.concatenate(field) for field in zip(*parts, strict=True)))
+        return Batch(*(None if field[0] is None else np.concatenate(field)
+                       for field in zip(*parts, strict=True)))
 
     def state_dict(self) -> dict[str, Any]:
         return {"buffers": [b.state_dict() for b in self.buffers], "rng": self.rng.bit_generator.state}

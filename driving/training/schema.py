@@ -25,6 +25,18 @@ class ExplorationConfig:
 
 
 @dataclass
+class WarmupConfig:
+    policy: str = "random"
+    """What acts for the first train.start_steps: random (uniform actions) or expert (the scripted
+    expert below plus Gaussian noise; needs train.num_envs=1 and train.overlap=false)."""
+    noise: float = 0.3
+    """Std of the noise on the expert's actions, in half-widths of the action space (the agent's
+    [-1, 1] units); actions are clipped to the space."""
+    expert: Any = field(default_factory=lambda: {"_target_": "driving.experts.LaneFollowingController"})
+    """The expert (`act(env)`, `reset()`), a `_target_` node."""
+
+
+@dataclass
 class CurriculumConfig:
     method: str | None = None
     """A method of the env called with the run's progress in [0, 1] (e.g. set_curriculum_progress); null: none."""
@@ -60,6 +72,8 @@ class TrainConfig:
     """A tqdm bar with steps/s and the last evaluation."""
     exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
     """The exploration-noise schedule."""
+    warmup: WarmupConfig = field(default_factory=WarmupConfig)
+    """Who acts during the first start_steps."""
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     """A curriculum hook driven by the run's step count."""
 
@@ -97,6 +111,8 @@ class CheckpointConfig:
 class ReplayConfig:
     capacity: int = 100_000
     """Slots (frames) of the replay, shared out among the envs."""
+    n_step: int = 1
+    """Returns over this many steps (r_t + g r_t+1 + ... + g^n Q), cut at episode ends; 1: one-step TD."""
     save: bool = False
     """Also write checkpoints/replay.pt (large for pixels: about 5.8 GB at 100,000 frames of 120 x 160)."""
 
@@ -173,10 +189,10 @@ ConfigStore.instance().store(name="train_schema", node=RunSchema)
 
 _POSITIVE = ("train.total_steps", "eval.every", "eval.episodes", "checkpoint.every",
              "replay.capacity", "algo.batch_size", "train.num_envs", "train.num_threads",
-             "algo.policy_delay", "eval.video_fps")
+             "algo.policy_delay", "eval.video_fps", "replay.n_step")
 _NON_NEGATIVE = ("train.start_steps", "train.updates_per_step", "eval.final_episodes",
                  "train.exploration.decay_steps", "algo.exploration_noise", "algo.actor_lr",
-                 "algo.critic_lr", "algo.tau", "algo.dropout")
+                 "algo.critic_lr", "algo.tau", "algo.dropout", "train.warmup.noise")
 
 
 def validate(cfg: DictConfig) -> None:
@@ -196,5 +212,11 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"config: algo.discount must be in (0, 1], got {get('algo.discount')}")
     if not 0 < get("algo.tau") <= 1:
         raise ValueError(f"config: algo.tau must be in (0, 1], got {get('algo.tau')}")
+    warmup = get("train.warmup.policy")
+    if warmup is not None and warmup not in ("random", "expert"):
+        raise ValueError(f"config: train.warmup.policy must be random or expert, got {warmup!r}")
+    if warmup == "expert" and (get("train.num_envs") != 1 or get("train.overlap")):
+        raise ValueError("config: train.warmup.policy=expert reads the env's privileged state in the "
+                         "learner's process: it needs train.num_envs=1 and train.overlap=false")
     if get("replay.capacity") < 2 * get("train.num_envs"):
         raise ValueError("config: replay.capacity must hold at least 2 frames per env")

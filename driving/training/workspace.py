@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
@@ -121,7 +122,11 @@ class Workspace:
         if cfg.obs.kind == "encoded":
             self.config["obs"]["sha256"] = copy_autoencoder(cfg.obs.checkpoint, self.run_dir)
         self.replay = VectorReplay(t.num_envs, obs_space.shape, obs_space.dtype, action_space.shape[0],
-                                   cfg.replay.capacity, seed=cfg.seed)
+                                   cfg.replay.capacity, seed=cfg.seed,
+                                   n_step=int(cfg.replay.n_step), discount=float(cfg.algo.discount))
+        # train.warmup.policy=expert: the scripted expert (plus noise) fills the first start_steps
+        self.expert = instantiate(t.warmup.expert) if t.warmup.policy == "expert" else None
+        self.warmup_rng = np.random.default_rng([int(cfg.seed), 7])
         self.eval_metrics = metrics_for(self.eval_env)
         self.eval_seed = int(cfg.eval.seed if cfg.eval.seed is not None else cfg.seed + EVAL_SEED_OFFSET)
         self._eval_starts = None  # drawn once: every evaluation meets the same starts
@@ -177,6 +182,8 @@ class Workspace:
                     if steps.terminated[k] or steps.truncated[k]:
                         self.episode += 1
                         self._log_episode(episodes[k], bool(steps.terminated[k]))
+                        if self.expert is not None:
+                            self.expert.reset()
                         episodes[k] = _EpisodeStats()
                         self.replay.start_episode(k, steps.next_obs[k])
                 obs = steps.next_obs
@@ -204,6 +211,9 @@ class Workspace:
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
         if self.step < int(self.cfg.train.start_steps):
+            if self.expert is not None:
+                return self.envs.expert_actions(self.expert, float(self.cfg.train.warmup.noise),
+                                                self.warmup_rng)
             if self.envs.env is not None:  # one env: the action space's own stream, as before
                 return self.envs.action_space.sample()[None]
             return self.envs.random_actions()
@@ -330,8 +340,8 @@ class Workspace:
             self.replay.load_state_dict(checkpoint.load(self.replay_path))
             log.info("resumed replay buffer: %d transitions", len(self.replay))
         else:
-            log.warning("resuming without a saved replay buffer (replay.save=false): "
-                        "it refills from empty")
+            log.warning("resuming without a saved replay buffer (%s does not exist; "
+                        "replay.save=true writes it): it refills from empty", self.replay_path)
         log.info("resumed %s at step %d", path, self.step)
 
     def close(self) -> None:
