@@ -8,14 +8,14 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
-from driving.analysis.results import interval, table, write_report
+from driving.analysis.results import ablation_table, first_step, interval, table, write_report
 from driving.training.workspace import Workspace
 
 os.environ["WANDB_MODE"] = "disabled"
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ("+recipe=state", "env.kwargs.map=loop", "env.max_episode_steps=30", "train.total_steps=120",
         "train.start_steps=60", "algo.batch_size=16", "algo.vector_hidden=[16,16]", "eval.every=60",
-        "eval.episodes=1", "eval.final_episodes=0", "checkpoint.every=60", "replay.capacity=500",
+        "eval.episodes=1", "eval.final_episodes=1", "checkpoint.every=60", "replay.capacity=500",
         "logger=none", "train.progress=false")
 
 
@@ -45,3 +45,28 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     assert "laps without termination" in table({"r": [{"summary": {
         "success": 1.0, "lane_distance_m": 2.0, "terminated": 0.0, "mean_abs_lateral_m": 0.01,
         "mean_abs_omega": 0.5, "episode_return": 3.0}}]})
+
+    # The appearance section: the same runs under named env kwargs, cached per condition.
+    appearance = {"rows": {"tiny state": ["tiny_s0", "tiny_s1"]}, "episodes": 1,
+                  "conditions": {"held-out": {"randomize": {"enabled": True, "exposure": [1.3, 1.4]}}},
+                  "notes": "appearance notes"}
+    ablations = {"cells": {"base": ["tiny_s0", "tiny_s1"], "gone": ["missing_s0"]}, "notes": "levers"}
+    text = write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "",
+                        appearance=appearance, ablations=ablations).read_text()
+    assert "### held-out" in text and "appearance notes" in text and "## Lever ablations" in text
+    saved = (tmp_path / "runs" / "tiny_s0" / "report_eval_appearance_held-out.json").read_text()
+    assert '"exposure"' in saved  # the condition is part of the cached protocol
+    assert "| base | 2 |" in text and "| gone |" not in text
+
+
+def test_first_step_and_the_ablation_table_read_the_curve(tmp_path):
+    evals = [{"step": 1000, "success": 0.2}, {"step": 2000, "success": 0.9}, {"step": 3000, "success": 1.0}]
+    assert first_step(evals, "success", 0.9) == 2000 and first_step(evals, "success", 1.1) is None
+    run = tmp_path / "a_s0"
+    run.mkdir()
+    (run / "eval.jsonl").write_text("\n".join(__import__("json").dumps(e) for e in evals) + "\n")
+    summary = {"success": 0.95, "clean_lane_distance_m": 20.0, "mean_abs_lateral_m": 0.02,
+               "mean_abs_omega": 0.7, "terminated": 0.05}
+    (run / "results.json").write_text(__import__("json").dumps({"summary": summary, "episodes": []}))
+    text = ablation_table(tmp_path, {"a": ["a_s0"]})
+    assert "| a | 1 | 95% | 20.0 | 0.020 | 0.70 | 5% | 2000 | 70% |" in text

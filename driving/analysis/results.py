@@ -54,9 +54,16 @@ def trained_steps(run: Path) -> int:
     return int(state["step"])
 
 
-def evaluate_run(run: Path, protocol: dict, map_name: str | None = None) -> dict[str, Any]:
-    """The run's best.pt under `protocol` (cached in the run folder)."""
-    cache = run / f"report_eval_{map_name or 'own'}.json"
+def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
+                 env_kwargs: dict | None = None, tag: str | None = None) -> dict[str, Any]:
+    """The run's best.pt under `protocol` (cached in the run folder as report_eval_<tag>.json).
+
+    map_name: another map; env_kwargs: other env kwargs (an appearance set), which become
+    part of the protocol the cache is keyed by.
+    """
+    if env_kwargs:
+        protocol = {**protocol, "env_kwargs": env_kwargs}
+    cache = run / f"report_eval_{tag or map_name or 'own'}.json"
     path = resolve_checkpoint(run)
     identity = {"file": path.name, "bytes": path.stat().st_size, "mtime_ns": path.stat().st_mtime_ns}
     if cache.exists():
@@ -64,7 +71,8 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None) -> dict
         if saved.get("protocol") == protocol and saved.get("identity", identity) == identity:
             return saved
     policy = load_policy(path)
-    env = policy.make_env(None, protocol["max_episode_steps"], **({"map": map_name} if map_name else {}))
+    env = policy.make_env(None, protocol["max_episode_steps"], **(env_kwargs or {}),
+                          **({"map": map_name} if map_name else {}))
     try:
         summary, records = evaluate(env, policy, protocol["episodes"], protocol["seed"])
     finally:
@@ -109,6 +117,41 @@ def table(rows: dict[str, list[dict]]) -> str:
         if len(results) > 1:  # with three seeds, the seeds say more than an interval does
             cells[0] += " (" + "/".join(f"{r['summary']['success']:.0%}" for r in results) + ")"
         lines.append(f"| {name} | {len(results)} | {budget} | {best_at} | {wall} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+ABLATION_COLUMNS = (("success", "laps", "{:.0%}"), ("clean_lane_distance_m", "clean lane m", "{:.1f}"),
+                    ("mean_abs_lateral_m", "|lateral| m", "{:.3f}"),
+                    ("mean_abs_omega", "|omega| rad/s", "{:.2f}"), ("terminated", "terminated", "{:.0%}"))
+
+
+def first_step(evals: list[dict], key: str, threshold: float) -> int | None:
+    """The first training-time evaluation step at which `key` reached `threshold`."""
+    return next((int(e["step"]) for e in evals if e.get(key, -math.inf) >= threshold), None)
+
+
+def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: float = 0.9) -> str:
+    """Lever ablations at an equal budget: each run's final evaluation (results.json: the
+    weights at the end of the budget, not best.pt) and its training-time curve (eval.jsonl):
+    the first evaluation step with a lap rate >= threshold and the mean lap rate over the curve."""
+    head = (["cell", "seeds"] + [c[1] for c in ABLATION_COLUMNS]
+            + [f"first step with >= {threshold:.0%} laps", "mean lap rate over the curve"])
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, folders in cells.items():
+        runs = [runs_root / f for f in folders if (runs_root / f / "results.json").is_file()]
+        if len(runs) < len(folders):
+            log.warning("ablation %s: %d of %d runs have results.json", name, len(runs), len(folders))
+        if not runs:
+            continue
+        finals = [json.loads((r / "results.json").read_text())["summary"] for r in runs]
+        curves_ = [read_jsonl(r / "eval.jsonl") for r in runs]
+        cells_ = [_cell([f[key] for f in finals], fmt) for key, _, fmt in ABLATION_COLUMNS]
+        if len(runs) > 1:
+            cells_[0] += " (" + "/".join(f"{f['success']:.0%}" for f in finals) + ")"
+        firsts = [first_step(c, "success", threshold) for c in curves_]
+        cells_.append("/".join("never" if s is None else str(s) for s in firsts))
+        cells_.append(_cell([float(np.mean([e["success"] for e in c])) for c in curves_], "{:.0%}"))
+        lines.append(f"| {name} | {len(runs)} | " + " | ".join(cells_) + " |")
     return "\n".join(lines)
 
 
@@ -166,8 +209,14 @@ def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: d
 
 def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], protocol: dict,
                  maps: list[str], generalise: list[str], gifs: bool, title: str, notes: str,
-                 generalise_episodes: int | None = None, conclusions: str = "") -> Path:
-    """Evaluate every row's runs, then write out/README.md, curves.png and GIFs."""
+                 generalise_episodes: int | None = None, conclusions: str = "",
+                 appearance: dict | None = None, ablations: dict | None = None) -> Path:
+    """Evaluate every row's runs, then write out/README.md, curves.png and GIFs.
+
+    appearance: {rows: {name: [runs]}, conditions: {name: env kwargs}, episodes, notes}:
+    those runs evaluated under each condition (e.g. the held-out appearance set).
+    ablations: {cells: {name: [runs]}, notes, threshold}: the lever table (ablation_table).
+    """
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[Path]] = {}
     for name, folders in rows_cfg.items():
@@ -196,6 +245,11 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
                    for name in generalise if name in rows}
             gen["PD expert (reference)"] = [evaluate_expert(env_cfg, away, map_name)]
             parts += [f"### {map_name}", table(gen)]
+    if appearance and appearance.get("rows"):
+        parts += _appearance_section(runs_root, appearance, protocol)
+    if ablations and ablations.get("cells"):
+        parts += ["## Lever ablations", str(ablations.get("notes") or "").strip(),
+                  ablation_table(runs_root, ablations["cells"], float(ablations.get("threshold", 0.9)))]
     if gifs:
         parts.append("## The median seed of each row")
         for name, runs in rows.items():
@@ -204,3 +258,20 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
             parts.append(f"**{name}**\n\n![{name}]({gif.name})")
     parts.append(conclusions.strip())
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
+
+
+def _appearance_section(runs_root: Path, appearance: dict, protocol: dict) -> list[str]:
+    """One table per appearance condition: the rows' best.pt under those env kwargs."""
+    away = {**protocol, "episodes": int(appearance.get("episodes") or protocol["episodes"])}
+    parts = ["## Appearance: trained with and without domain randomisation",
+             str(appearance.get("notes") or "").strip()]
+    for condition, env_kwargs in appearance["conditions"].items():
+        rows = {}
+        for name, folders in appearance["rows"].items():
+            runs = [runs_root / f for f in folders if (runs_root / f / "checkpoints").is_dir()]
+            if runs:
+                rows[name] = [evaluate_run(r, away, env_kwargs=env_kwargs,
+                                           tag=f"appearance_{condition}") for r in runs]
+        if rows:
+            parts += [f"### {condition}", table(rows)]
+    return parts

@@ -15,6 +15,10 @@ from driving.commands import CONFIG_PATH
 log = logging.getLogger("results_report")
 
 
+def _plain(node):
+    return None if node is None else OmegaConf.to_container(node, resolve=True)
+
+
 @hydra.main(config_path=CONFIG_PATH, config_name="results", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     rows = OmegaConf.to_container(cfg.rows, resolve=True)
@@ -22,5 +26,6 @@ def main(cfg: DictConfig) -> None:
                         OmegaConf.to_container(cfg.protocol, resolve=True),
                         list(cfg.generalisation.maps), list(cfg.generalisation.rows),
                         bool(cfg.gifs), str(cfg.title), str(cfg.notes),
-                        cfg.generalisation.get("episodes"), str(cfg.get("conclusions") or ""))
+                        cfg.generalisation.get("episodes"), str(cfg.get("conclusions") or ""),
+                        _plain(cfg.get("appearance")), _plain(cfg.get("ablations")))
     log.info("wrote %s", path)
