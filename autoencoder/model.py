@@ -42,7 +42,7 @@ class ConvAutoencoder(nn.Module):
     """Table 2's convolutional autoencoder; the embedding is the flattened last pool."""
 
     def __init__(self, input_shape: Sequence[int] = (120, 160, 3),
-                 channels: Sequence[int] = TABLE2_CHANNELS):
+                 channels: Sequence[int] = TABLE2_CHANNELS, lane_head: bool = False):
         super().__init__()
         height, width, in_channels = (int(v) for v in input_shape)
         self.input_shape = (height, width, in_channels)
@@ -61,6 +61,9 @@ class ConvAutoencoder(nn.Module):
             code, _, _ = self._encode(torch.zeros(1, in_channels, height, width), False)
         self.code_shape = tuple(code.shape[1:])
         self.embedding_dim = int(np.prod(self.code_shape))
+        # An auxiliary head on the embedding that predicts the lane pose (LANE_TARGETS) during
+        # pretraining, so that the embedding must carry it; never used after pretraining.
+        self.lane_head = nn.Linear(self.embedding_dim, len(LANE_TARGETS)) if lane_head else None
 
     def _encode(self, x: torch.Tensor, want_indices: bool):
         indices, sizes = [], []
@@ -76,11 +79,16 @@ class ConvAutoencoder(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Reconstruct float images [N, C, H, W] in [0, 1]."""
+        return self.reconstruct(x)[0]
+
+    def reconstruct(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(reconstruction, the lane head's prediction [N, 3] or None without a head)."""
         code, indices, sizes = self._encode(x, True)
         y = code
         for block, idx, size in zip(self.decoder, indices[::-1], sizes[::-1], strict=True):
             y = block(F.max_unpool2d(y, idx, 2, 2, output_size=size))
-        return y
+        lane = None if self.lane_head is None else self.lane_head(code.flatten(1))
+        return y, lane
 
     def embed(self, x: torch.Tensor) -> torch.Tensor:
         """Float images [N, C, H, W] in [0, 1] -> embeddings [N, embedding_dim] (with grad)."""
@@ -125,7 +133,23 @@ class ConvAutoencoder(nn.Module):
 
     def model_config(self) -> dict:
         """What rebuilds this module (stored in checkpoints)."""
-        return {"input_shape": list(self.input_shape), "channels": list(self.channels)}
+        return {"input_shape": list(self.input_shape), "channels": list(self.channels),
+                "lane_head": self.lane_head is not None}
+
+
+LANE_TARGETS = ("lane_dist / 0.1 m", "sin(lane_angle)", "cos(lane_angle)")
+LANE_DIST_SCALE = 0.1
+
+
+def lane_targets(lane: np.ndarray | torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """A shard's lane records [N, 3] (dist, dot_dir, angle; NaN off the lane) -> the lane
+    head's targets [N, 3] (dist / 0.1 m, sin angle, cos angle) and the mask of frames that
+    have a lane pose [N] (the others do not count)."""
+    lane = torch.as_tensor(lane, dtype=torch.float32)
+    dist, angle = lane[:, 0], lane[:, 2]
+    mask = torch.isfinite(dist) & torch.isfinite(angle)
+    dist, angle = torch.nan_to_num(dist), torch.nan_to_num(angle)
+    return torch.stack([dist / LANE_DIST_SCALE, torch.sin(angle), torch.cos(angle)], 1), mask
 
 
 def to_input(frames: torch.Tensor, channels_last: bool = False) -> torch.Tensor:
@@ -165,7 +189,8 @@ def load_autoencoder(path, device: str | torch.device = "cpu",
             f"autoencoder checkpoint {path} was trained on {trained_on[0]} x {trained_on[1]} x "
             f"{trained_on[2]} frames, but the env gives {' x '.join(str(int(v)) for v in input_shape)}"
             " (set obs.height/obs.width to match, or pretrain on frames of this size)")
-    model = ConvAutoencoder(trained_on, payload["model"]["channels"])
+    model = ConvAutoencoder(trained_on, payload["model"]["channels"],
+                            bool(payload["model"].get("lane_head", False)))
     if model.embedding_dim != int(payload["embedding_dim"]):
         raise CheckpointMismatch(
             f"autoencoder checkpoint {path} records an embedding of {payload['embedding_dim']} "

@@ -10,6 +10,7 @@ checkpoints/best.pt, the checkpoint with the lowest validation loss so far.
 from __future__ import annotations
 
 import contextlib
+import json
 import logging
 import math
 import os
@@ -26,8 +27,9 @@ from tqdm.auto import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from autoencoder.data import FrameDataset, batches
-from autoencoder.model import ConvAutoencoder, checkpoint_payload, to_input
+from autoencoder.model import ConvAutoencoder, checkpoint_payload, lane_targets, to_input
 from driving import checkpoint
+from driving.files import write_text
 from driving.training.logger import Logger
 
 log = logging.getLogger(__name__)
@@ -37,15 +39,32 @@ def _autocast(device: torch.device, bf16: bool):
     return torch.autocast(device.type, dtype=torch.bfloat16) if bf16 else contextlib.nullcontext()
 
 
+def lane_loss(pred: torch.Tensor | None, targets: torch.Tensor | None,
+              mask: torch.Tensor | None, reduction: str = "mean") -> torch.Tensor:
+    """MSE of the lane head over the frames that have a lane pose (0 without a head)."""
+    if pred is None or targets is None or not bool(mask.any()):
+        return torch.zeros(())
+    err = (pred.float()[mask] - targets[mask]).square().mean(dim=1)
+    return err.sum() if reduction == "sum" else err.mean()
+
+
 def train_step(model: ConvAutoencoder, optimizer: torch.optim.Optimizer, frames: torch.Tensor,
-               bf16: bool = False, channels_last: bool = False) -> float:
-    """One Adam step on a uint8 batch [N, H, W, C]; returns the batch MSE."""
+               bf16: bool = False, channels_last: bool = False, lane: tuple | None = None,
+               lane_weight: float = 0.0) -> float:
+    """One Adam step on a uint8 batch [N, H, W, C]; returns the batch MSE.
+
+    lane: (targets, mask) of lane_targets for the batch; with lane_weight > 0 and a model
+    with a lane head, lane_weight * the head's MSE is added to the reconstruction MSE.
+    """
     x = to_input(frames, channels_last)
     with _autocast(x.device, bf16):
-        recon = model(x)
+        recon, pred = model.reconstruct(x)
     loss = F.mse_loss(recon.float(), x)
+    total = loss
+    if lane_weight > 0 and lane is not None:
+        total = loss + lane_weight * lane_loss(pred, *lane)
     optimizer.zero_grad(set_to_none=True)
-    loss.backward()
+    total.backward()
     optimizer.step()
     return float(loss.detach())
 
@@ -89,18 +108,45 @@ def reconstruction_grid(model: ConvAutoencoder, frames: torch.Tensor, device: to
     return grid
 
 
+def lane_probe(model: ConvAutoencoder, train: FrameDataset, val: FrameDataset, frames: int,
+               seed: int, ridge: float = 1e-2) -> dict[str, float]:
+    """How much lane pose a linear read-out of the frozen embedding recovers: ridge regression
+    from standardised embeddings of `frames` train frames to (dist, angle), R^2 on as many
+    validation frames. The autoencoder's lane head is not used: this measures the embedding."""
+    out = {}
+    data = {}
+    for name, split in (("train", train), ("val", val)):
+        idx = _pick(len(split), frames, seed)
+        lane = split.meta["lane"][idx.numpy()]
+        keep = np.isfinite(lane[:, 0]) & np.isfinite(lane[:, 2])
+        codes = model.encode(split.frames[idx][torch.from_numpy(keep)].numpy())
+        data[name] = (codes.astype(np.float64), lane[keep][:, [0, 2]].astype(np.float64))
+    x, y = data["train"]
+    mean, std = x.mean(0), x.std(0) + 1e-6
+    xs = np.c_[(x - mean) / std, np.ones(len(x))]
+    w = np.linalg.solve(xs.T @ xs + ridge * len(x) * np.eye(xs.shape[1]), xs.T @ y)
+    xv, yv = data["val"]
+    pred = np.c_[(xv - mean) / std, np.ones(len(xv))] @ w
+    for k, name in enumerate(("dist", "angle")):
+        resid = ((yv[:, k] - pred[:, k]) ** 2).sum()
+        total = ((yv[:, k] - yv[:, k].mean()) ** 2).sum()
+        out[f"probe_r2_{name}"] = float(1 - resid / total) if total > 0 else math.nan
+    return out
+
+
 def _pick(n: int, count: int, seed: int) -> torch.Tensor:
     return torch.from_numpy(np.sort(np.random.default_rng(seed).choice(n, min(n, count), replace=False)))
 
 
-def train_epoch(model, optimizer, frames_all, bar, device, bf16: bool, channels_last: bool
-                ) -> tuple[float, int, float]:
+def train_epoch(model, optimizer, frames_all, bar, device, bf16: bool, channels_last: bool,
+                lanes: tuple | None = None, lane_weight: float = 0.0) -> tuple[float, int, float]:
     """One pass over the batches `bar` yields: (mean train MSE, images seen, seconds)."""
     model.train()
     started, seen, loss_sum = time.perf_counter(), 0, 0.0
     for idx in bar:
         frames = frames_all[idx].to(device, non_blocking=True)
-        loss = train_step(model, optimizer, frames, bf16, channels_last)
+        lane = None if lanes is None else (lanes[0][idx].to(device), lanes[1][idx].to(device))
+        loss = train_step(model, optimizer, frames, bf16, channels_last, lane, lane_weight)
         seen += len(idx)
         loss_sum += loss * len(idx)
         bar.set_postfix(loss=f"{loss:.5f}", img_s=f"{seen / (time.perf_counter() - started):.0f}")
@@ -124,7 +170,9 @@ def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
                          f"frames {val_set.frame_shape}")
     log.info("data %s: %d train, %d validation frames of %s", p.data_dir, len(train_set),
              len(val_set), "x".join(map(str, train_set.frame_shape)))
-    model = ConvAutoencoder(train_set.frame_shape, p.channels).to(device)
+    lane_weight = float(p.get("lane_head_weight") or 0.0)
+    model = ConvAutoencoder(train_set.frame_shape, p.channels, lane_head=lane_weight > 0).to(device)
+    lanes = lane_targets(train_set.meta["lane"]) if lane_weight > 0 else None
     bf16, channels_last = bool(p.bf16), bool(p.channels_last)
     if channels_last:
         model = model.to(memory_format=torch.channels_last)
@@ -143,7 +191,7 @@ def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
                        total=len(train_set) // batch_size or 1, desc=f"epoch {epoch}/{epochs}",
                        unit="batch", disable=not p.progress, leave=False)
             train_loss, seen, train_time = train_epoch(model, optimizer, train_set.frames, bar, device,
-                                                       bf16, channels_last)
+                                                       bf16, channels_last, lanes, lane_weight)
             val_loss = evaluate(model, val_set.frames, int(p.eval_batch_size), device, bf16,
                                 channels_last)
             record = {"epoch": epoch, "loss": train_loss, "val_loss": val_loss,
@@ -161,6 +209,15 @@ def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
                     model, config, epoch=epoch, val_loss=val_loss, train_loss=train_loss))
             log.info("epoch %d/%d: train MSE %.6f, val MSE %.6f%s, %.0f images/s", epoch, epochs,
                      train_loss, val_loss, " (best)" if improved else "", seen / train_time)
+    probe = {}
+    if int(p.get("probe_frames") or 0) > 0 and best_path.exists():
+        from autoencoder.model import load_autoencoder
+
+        probe = lane_probe(load_autoencoder(best_path, device), train_set, val_set,
+                           int(p.probe_frames), int(cfg.seed))
+        write_text(run_dir / "probe.json", json.dumps(probe, indent=1))
+        log.info("linear lane probe of the best encoder: R^2 dist %.3f, angle %.3f",
+                 probe["probe_r2_dist"], probe["probe_r2_angle"])
     logger.close()
     return {"history": history, "best_val_loss": best, "checkpoint": str(best_path),
-            "train_frames": len(train_set), "val_frames": len(val_set)}
+            "train_frames": len(train_set), "val_frames": len(val_set), **probe}

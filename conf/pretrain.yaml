@@ -29,6 +29,13 @@ pretrain:
   channels_last: true
   # torch.set_num_threads for this job; null: leave torch's default.
   num_threads: null
+  # Weight of an auxiliary lane-pose head on the embedding (predicts lane distance / 0.1 m,
+  # sin and cos of the heading error from the shards' lane records); 0: the paper's plain
+  # reconstruction. The head is dropped after pretraining (agents read the embedding).
+  lane_head_weight: 0.0
+  # After training: a linear (ridge) probe of the best encoder's embedding for lane distance
+  # and heading on this many train and validation frames, R^2 logged; 0: off.
+  probe_frames: 2500
   # Validation frames in each epoch's reconstruction grid (recon/epoch_001.png, ...).
   grid_frames: 16
   grid_columns: 8

@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import math
 import os
 import subprocess
 import sys
@@ -213,6 +214,47 @@ def test_two_epoch_pretraining_lowers_the_loss(frames_dir, tmp_path):
     state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
     assert state["input_shape"] == [60, 80, 3] and state["embedding_dim"] == 64
     assert state["epoch"] == 2 and state["config"]["pretrain"]["epochs"] == 2
+    assert state["model"]["lane_head"] is False
+    probe = json.loads((tmp_path / "probe.json").read_text())
+    assert set(probe) == {"probe_r2_dist", "probe_r2_angle"} and probe["probe_r2_dist"] < 1
+
+
+def test_lane_targets_mask_frames_off_the_lane():
+    from autoencoder.model import lane_targets
+
+    targets, mask = lane_targets(np.array([[0.05, 1.0, 0.0], [np.nan, np.nan, np.nan],
+                                           [-0.02, 0.9, np.pi / 2]], np.float32))
+    assert mask.tolist() == [True, False, True]
+    np.testing.assert_allclose(targets[0].numpy(), [0.5, 0.0, 1.0], atol=1e-6)
+    np.testing.assert_allclose(targets[2].numpy(), [-0.2, 1.0, 0.0], atol=1e-6)
+
+
+def test_a_lane_head_is_trained_with_the_reconstruction_and_kept_in_the_checkpoint(frames_dir, tmp_path):
+    from autoencoder.model import load_autoencoder
+
+    runs = {}
+    for weight in (0.0, 1.0):
+        cfg = compose_cfg("pretrain", f"pretrain.data_dir={frames_dir}", "pretrain.epochs=3",
+                          "pretrain.batch_size=16", "pretrain.lr=2e-3", "pretrain.progress=false",
+                          "pretrain.num_threads=1", "logger=none", f"pretrain.lane_head_weight={weight}",
+                          "pretrain.probe_frames=150")
+        runs[weight] = pretrain(cfg, tmp_path / str(weight))
+    model = load_autoencoder(tmp_path / "1.0" / "checkpoints" / "best.pt")
+    assert model.lane_head is not None and model.lane_head.out_features == 3
+    assert load_autoencoder(tmp_path / "0.0" / "checkpoints" / "best.pt").lane_head is None
+    shard = read_shard(frames_dir / "train" / "shard_00000.npz")
+    assert model.encode(shard["frames"][:4]).shape == (4, 64)  # agents read the embedding only
+    # The head learned: its lane error on training frames is below a fresh head's.
+    from autoencoder.model import ConvAutoencoder, lane_targets, to_input
+    from autoencoder.pretrain import lane_loss
+
+    torch.manual_seed(0)
+    fresh = ConvAutoencoder((60, 80, 3), lane_head=True).eval()
+    x = to_input(torch.from_numpy(shard["frames"]))
+    lane = lane_targets(shard["lane"])
+    with torch.no_grad():
+        assert lane_loss(model.reconstruct(x)[1], *lane) < lane_loss(fresh.reconstruct(x)[1], *lane)
+    assert all(math.isfinite(r["probe_r2_dist"]) for r in runs.values())
 
 
 # -- EncodeObservation and training on embeddings -----------------------------------------
