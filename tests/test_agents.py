@@ -218,3 +218,33 @@ def test_vector_hidden_widths_are_config():
     agent = TD3Agent([24], "vector", [-1.0, -1.0], [1.0, 1.0], vector_hidden=[800, 600])
     widths = [m.out_features for m in agent.actor.head if hasattr(m, "out_features")]
     assert widths == [800, 600, 2]
+
+
+def test_random_shift_moves_each_image_by_its_own_offset_and_replicates_edges():
+    from driving.agents.ddpg import random_shift
+
+    h, w = 6, 8
+    grid = torch.arange(h * w, dtype=torch.uint8).view(1, h, w, 1).repeat(64, 1, 1, 3)
+    out = random_shift(grid, 2, torch.Generator().manual_seed(0))
+    assert out.shape == grid.shape and out.dtype == torch.uint8
+    offsets = set()
+    for img in out[..., 0]:
+        # The centre pixel of a shifted image is the original at (row + dy, col + dx).
+        value = int(img[3, 4])
+        dy, dx = value // w - 3, value % w - 4
+        assert -2 <= dy <= 2 and -2 <= dx <= 2
+        rows = (torch.arange(h) + dy).clamp(0, h - 1)
+        cols = (torch.arange(w) + dx).clamp(0, w - 1)
+        assert torch.equal(img, grid[0, ..., 0][rows][:, cols])  # edges replicated
+        offsets.add((dy, dx))
+    assert len(offsets) > 10  # per-image offsets, not one for the batch
+    assert torch.equal(random_shift(grid, 0), grid)
+
+
+def test_augmented_pixel_update_runs_and_vectors_refuse_it():
+    agent = TD3Agent(SMALL_IMAGE, "pixels", [0.0, -1.0], [1.0, 1.0], shared_encoder=True,
+                     augment_shift=4)
+    batch = random_batch(SMALL_IMAGE)
+    assert all(np.isfinite(v) for v in agent.update(batch).values())
+    with pytest.raises(ValueError, match="random shifts are for image observations"):
+        TD3Agent((10,), "vector", [-1.0, -1.0], [1.0, 1.0], augment_shift=4)

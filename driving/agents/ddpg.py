@@ -43,6 +43,20 @@ def _float_state(modules: Iterable[nn.Module]) -> tuple[list[torch.Tensor], list
     return floats, ints
 
 
+def random_shift(images: torch.Tensor, pad: int, generator: torch.Generator | None = None) -> torch.Tensor:
+    """DrQ's augmentation: each image [N, H, W, C] shifted by its own random integer offset
+    in [-pad, pad] per axis, edges replicated (the same as padding by `pad` with the border
+    pixels and taking a random H x W crop). Works on uint8 by indexing (no float copy)."""
+    n, h, w = images.shape[:3]
+    dev = images.device
+    dy = torch.randint(-pad, pad + 1, (n, 1), device=dev, generator=generator)
+    dx = torch.randint(-pad, pad + 1, (n, 1), device=dev, generator=generator)
+    rows = (torch.arange(h, device=dev) + dy).clamp_(0, h - 1)  # [N, H]
+    cols = (torch.arange(w, device=dev) + dx).clamp_(0, w - 1)  # [N, W]
+    batch = torch.arange(n, device=dev)[:, None, None]
+    return images[batch, rows[:, :, None], cols[:, None, :]]
+
+
 class DDPGAgent:
     num_q = 1
 
@@ -54,8 +68,14 @@ class DDPGAgent:
                  shared_encoder: bool = False, dropout: float = 0.0,
                  modified_critic: bool = False, action_hidden: int = 64, bf16: bool = False,
                  channels_last: bool = False, vector_hidden: list[int] | None = None,
-                 layer_norm: bool = False):
+                 layer_norm: bool = False, augment_shift: int = 0):
         self.device = torch.device(device)
+        if augment_shift and obs_kind != "pixels":
+            raise ValueError(f"algo.augment_shift={augment_shift}: random shifts are for image "
+                             f"observations, this agent reads {obs_kind} ones")
+        self.augment_shift = int(augment_shift)
+        self._augment_gen = torch.Generator(device=self.device).manual_seed(
+            int(torch.initial_seed()) % 2**31)
         self.obs_shape = tuple(obs_shape)
         self.tau, self.discount = tau, discount
         self.exploration_noise = exploration_noise
@@ -138,6 +158,9 @@ class DDPGAgent:
         floats on the CPU and 0-d tensors on a GPU (device.metrics_out: no host sync)."""
         self._train_mode(True)
         obs, next_obs = to_device(batch.obs, self.device), to_device(batch.next_obs, self.device)
+        if self.augment_shift:  # DrQ: each observation shifted on its own
+            obs = random_shift(obs, self.augment_shift, self._augment_gen)
+            next_obs = random_shift(next_obs, self.augment_shift, self._augment_gen)
         action = (to_device(batch.action, self.device) - self._action_mid) / self._action_scale
         reward = to_device(batch.reward, self.device, torch.float32).view(-1, 1)
         terminated = to_device(batch.terminated, self.device, torch.float32).view(-1, 1)

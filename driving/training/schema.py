@@ -155,6 +155,9 @@ class AlgoConfig:
     """MLP widths for vector observations (null: the paper's 400-300)."""
     layer_norm: bool = False
     """LayerNorm + tanh on vector observations before the MLPs (DrQ-v2's trunk)."""
+    augment_shift: int = 0
+    """DrQ random-shift augmentation of image observations in every update: each frame shifted
+    by up to this many pixels per axis, edges replicated (DrQ-v2: 4 at 84 x 84); 0: none."""
     bf16: bool = False
     """bf16 autocast (CPU with AMX, or GPU)."""
     channels_last: bool = False
@@ -192,7 +195,8 @@ _POSITIVE = ("train.total_steps", "eval.every", "eval.episodes", "checkpoint.eve
              "algo.policy_delay", "eval.video_fps", "replay.n_step")
 _NON_NEGATIVE = ("train.start_steps", "train.updates_per_step", "eval.final_episodes",
                  "train.exploration.decay_steps", "algo.exploration_noise", "algo.actor_lr",
-                 "algo.critic_lr", "algo.tau", "algo.dropout", "train.warmup.noise")
+                 "algo.critic_lr", "algo.tau", "algo.dropout", "train.warmup.noise",
+                 "algo.augment_shift")
 
 
 def validate(cfg: DictConfig) -> None:
