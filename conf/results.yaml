@@ -1,6 +1,10 @@
 # python scripts/results_report.py runs_root=RUNS out=docs/results/learning
 # RUNS: the folder holding the run folders named below (each trained by the command in
 # docs/results/learning/README.md); a row whose runs are missing is left out, with a warning.
+defaults:
+  - env@lane_env: lane_following   # for its held-out appearance set (lane_env.held_out_randomize)
+  - _self_
+
 runs_root: ???
 out: docs/results/learning
 title: "Agents that drive: the recipe, the paper's settings, and the comparison"
@@ -54,10 +58,59 @@ rows:
   "Raw CNN TD3 (recipe), lane reward": [pixels_s0, pixels_s1, pixels_s2]
   "Raw CNN TD3 (recipe), tile penalty": [pixels_tile_s0, pixels_tile_s1, pixels_tile_s2]
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1])": [encoded_free_speed_s0]
+  "Encoded TD3 (recipe, autoencoder with a lane-pose head)": [encoded_lanehead_s0, encoded_lanehead_s1, encoded_lanehead_s2]
+  "Encoded TD3 (recipe, LayerNorm + tanh on the embedding)": [encoded_ln_s0, encoded_ln_s1, encoded_ln_s2]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
   rows: ["State TD3 (recipe, control)", "Encoded TD3 (recipe), lane reward", "Raw CNN TD3 (recipe), lane reward"]
+appearance:
+  notes: |
+    Issue 14's held-out test. The encoded recipe trained as above (clean frames, the plain
+    autoencoder) against the same recipe trained with domain randomisation on
+    (`env.kwargs.randomize.enabled=true`, the training ranges of conf/env/lane_following.yaml)
+    on an autoencoder pretrained on randomised frames (20,000 frames, one appearance per
+    teleport segment: `collect.reset_every_segment=true`). Both are evaluated on clean frames
+    and on the held-out appearance set (`held_out_randomize`: darker, lower sun, stronger colour
+    casts, more noise and blur, a shifted camera, 6 distractors; ranges outside training).
+  episodes: 20
+  conditions:
+    clean: {randomize: {enabled: false}}
+    held-out appearance: {randomize: "${lane_env.held_out_randomize}"}
+  rows:
+    "Encoded TD3 (recipe), trained clean": [encoded_s0, encoded_s1, encoded_s2]
+    "Encoded TD3 (recipe), trained with randomisation": [encoded_rand_s0, encoded_rand_s1, encoded_rand_s2]
+    "Raw CNN TD3 (recipe), trained clean": [pixels_s0]
+ablations:
+  threshold: 0.9
+  notes: |
+    One lever at a time on the state recipe (`+recipe=state`), 3 seeds each, an equal budget
+    of 6,000 env steps (1,000 of them warm-up), evaluated every 1,000 steps on the 10 seeded
+    starts and at the end on the 20 of the protocol; the table reads the weights at the end of
+    the budget (results.json), not best.pt, so a lever that makes learning unstable shows. The
+    state observation separates the learner from perception, so each lever's effect on the
+    learning itself is measured in about a minute per run. Each cell:
+
+    ```bash
+    python scripts/train.py +recipe=state LEVER seed=$s train.total_steps=6000 eval.every=1000  # abl_state_<cell>_s$s
+    ```
+    base: none; n3: `replay.n_step=3`; expert: `train.warmup.policy=expert` (the PD expert
+    with noise 0.3 drives the 1,000 warm-up steps); paperterm: `reward.terminal=replace
+    reward.off_road_value=-1000 reward.collision_value=-1000`; nofloor: `env.kwargs.wheel_low=0
+    env.kwargs.wheel_high=1`; ln: `algo.layer_norm=true`; decay: `algo.exploration_noise=0.3
+    train.exploration.final=0.05 train.exploration.decay_steps=6000`; omega: `reward.omega_weight=0.1`;
+    skip2: `env.kwargs.frame_skip=2`; b256: `algo.batch_size=256 algo.actor_lr=3e-4 algo.critic_lr=3e-4`.
+  cells:
+    base: [abl_state_base_s0, abl_state_base_s1, abl_state_base_s2]
+    "n-step 3": [abl_state_n3_s0, abl_state_n3_s1, abl_state_n3_s2]
+    "expert warm-up": [abl_state_expert_s0, abl_state_expert_s1, abl_state_expert_s2]
+    "terminal -1000 replacing (paper)": [abl_state_paperterm_s0, abl_state_paperterm_s1, abl_state_paperterm_s2]
+    "no speed floor": [abl_state_nofloor_s0, abl_state_nofloor_s1, abl_state_nofloor_s2]
+    "LayerNorm + tanh": [abl_state_ln_s0, abl_state_ln_s1, abl_state_ln_s2]
+    "exploration 0.3 -> 0.05": [abl_state_decay_s0, abl_state_decay_s1, abl_state_decay_s2]
+    "|omega| penalty 0.1": [abl_state_omega_s0, abl_state_omega_s1, abl_state_omega_s2]
+    "frame skip 2": [abl_state_skip2_s0, abl_state_skip2_s1, abl_state_skip2_s2]
+    "batch 256, lr 3e-4 (CleanRL)": [abl_state_b256_s0, abl_state_b256_s1, abl_state_b256_s2]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
