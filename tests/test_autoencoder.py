@@ -279,6 +279,30 @@ def test_encoded_env_with_every_reward(tmp_path, reward):
         env.close()
 
 
+def test_the_fused_encoder_gives_the_frozen_embedding(tmp_path):
+    """EncodeObservation folds BatchNorm into the convs: the same embedding as encode()."""
+    from driving.envs.wrappers import EncodeObservation
+
+    torch.manual_seed(0)
+    model = ConvAutoencoder((60, 80, 3))
+    for module in model.modules():  # statistics far from the (0, 1) that folding would hide
+        if isinstance(module, torch.nn.BatchNorm2d):
+            module.running_mean.uniform_(-0.5, 0.5)
+            module.running_var.uniform_(0.2, 3.0)
+            module.weight.data.uniform_(0.5, 1.5)
+            module.bias.data.uniform_(-0.2, 0.2)
+    ckpt = checkpoint.save(tmp_path / "ae.pt", checkpoint_payload(model))
+    cfg = encoded_env_cfg(ckpt, "obs.kind=pixels")
+    env = EncodeObservation(make_env(cfg.env, None, cfg.obs), ckpt)
+    try:
+        frame = env.env.reset(seed=0)[0]
+        np.testing.assert_allclose(env.observation(frame), env.model.encode(frame)[0],
+                                   rtol=1e-4, atol=1e-5)
+        assert float(np.abs(env.observation(frame)).max()) > 0.1
+    finally:
+        env.close()
+
+
 def test_encoded_checkpoint_errors(tmp_path):
     from driving.envs.wrappers import EncodeObservation
 

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from autoencoder.model import ConvAutoencoder
+from autoencoder.model import ConvAutoencoder, to_input
 from autoencoder.pretrain import train_step
 from driving.analysis.machine import loadavg
 
@@ -65,6 +65,16 @@ def run(threads: int = 1, batch_size: int = 64, train_steps: int = 4, encode_bat
         rate = _rate(lambda m=model, b=bf16, c=channels_last: m.encode(single, bf16=b, channels_last=c),
                      1, single_repeats)
         out["encode_single_frame_per_s"][name] = {"value": round(rate, 1), "loadavg": loadavg()}
+    # What EncodeObservation runs per env step: BatchNorm folded into the convs, inference mode.
+    model = ConvAutoencoder(shape).eval()
+    fused = model.inference_encoder()
+
+    def fused_single():
+        with torch.inference_mode():
+            fused(to_input(torch.from_numpy(single)[None], channels_last=True))
+
+    out["encode_single_frame_per_s"]["fused_bn_channels_last"] = {
+        "value": round(_rate(fused_single, 1, single_repeats), 1), "loadavg": loadavg()}
     for key in ("pretrain_images_per_s", "encode_frames_per_s", "encode_single_frame_per_s"):
         base = out[key]["fp32"]["value"]
         out[key.replace("_per_s", "_ratio_to_fp32")] = {

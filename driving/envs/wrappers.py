@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from autoencoder.model import load_autoencoder
+from autoencoder.model import load_autoencoder, to_input
 
 
 class EncodeObservation(gym.ObservationWrapper):
@@ -43,9 +43,15 @@ class EncodeObservation(gym.ObservationWrapper):
                              f"{space.shape[1]} frames into {self.embedding_dim} floats, but "
                              f"{int(embedding_dim)} were asked for")
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.embedding_dim,), np.float32)
+        # BatchNorm folded into the convs: the encoder is frozen, so this never goes stale.
+        self.fused = self.model.inference_encoder().to(self.device)
 
+    @torch.inference_mode()
     def observation(self, observation: np.ndarray) -> np.ndarray:
-        return self.model.encode(observation, bf16=self.bf16)[0]
+        frame = torch.from_numpy(np.ascontiguousarray(observation))[None].to(self.device)
+        with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+            code = self.fused(to_input(frame, channels_last=True))
+        return code.float().cpu().numpy()[0]
 
 
 class UndistortObservation(gym.ObservationWrapper):
