@@ -70,3 +70,8 @@ def test_first_step_and_the_ablation_table_read_the_curve(tmp_path):
     (run / "results.json").write_text(__import__("json").dumps({"summary": summary, "episodes": []}))
     text = ablation_table(tmp_path, {"a": ["a_s0"]})
     assert "| a | 1 | 95% | 20.0 | 0.020 | 0.70 | 5% | 2000 | 70% |" in text
+    # "|lateral|" is escaped: every line of the table has the same number of columns
+    import re
+
+    assert "\\|lateral\\| m" in text
+    assert len({len(re.findall(r"(?<!\\)\|", line)) for line in text.splitlines()}) == 1

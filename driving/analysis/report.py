@@ -99,16 +99,25 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def md_row(cells) -> str:
+    """One Markdown table row; a `|` inside a cell (|lateral|) is escaped, not a column break."""
+    return "| " + " | ".join(str(c).replace("|", "\\|") for c in cells) + " |"
+
+
+def md_head(head: list[str]) -> list[str]:
+    return [md_row(head), "|" + "---|" * len(head)]
+
+
 def markdown_table(runs: list[Run]) -> str:
     present = [k for k in TABLE_KEYS if any(k in (r.evals[-1] if r.evals else {}) for r in runs)]
     head = ["run", "seed", "steps", "wall time (min)", "final eval return"] + list(present)
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = md_head(head)
     for r in sorted(runs, key=lambda r: (r.label, r.seed)):
         last = r.evals[-1] if r.evals else {}
         row = [f"`{r.label}`", r.seed, str(r.train_steps),
                _fmt(r.wall_time_s / 60 if r.wall_time_s is not None else None),
                _fmt(last.get("episode_return"))] + [_fmt(last.get(k)) for k in present]
-        lines.append("| " + " | ".join(row) + " |")
+        lines.append(md_row(row))
     return "\n".join(lines)
 
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from driving.analysis.report import wall_minutes
+from driving.analysis.report import md_head, md_row, wall_minutes
 from driving.experts import ExpertPolicy, LaneFollowingController
 from driving.files import read_jsonl, write_text
 from driving.training.factory import load_policy, make_env, resolve_checkpoint
@@ -107,7 +107,7 @@ def _cell(values: list[float], fmt: str) -> str:
 def table(rows: dict[str, list[dict]]) -> str:
     """Rows of evaluation summaries (one per seed) -> Markdown, mean ± 95 % interval."""
     head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min"] + [c[1] for c in COLUMNS]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = md_head(head)
     for name, results in rows.items():
         budget = "/".join(sorted({str(r.get("train_steps", "-")) for r in results}))
         best_at = "/".join(str(r.get("step", "-")) for r in results)
@@ -116,7 +116,7 @@ def table(rows: dict[str, list[dict]]) -> str:
         cells = [_cell([r["summary"][key] for r in results], fmt) for key, _, fmt in COLUMNS]
         if len(results) > 1:  # with three seeds, the seeds say more than an interval does
             cells[0] += " (" + "/".join(f"{r['summary']['success']:.0%}" for r in results) + ")"
-        lines.append(f"| {name} | {len(results)} | {budget} | {best_at} | {wall} | " + " | ".join(cells) + " |")
+        lines.append(md_row([name, len(results), budget, best_at, wall, *cells]))
     return "\n".join(lines)
 
 
@@ -136,7 +136,7 @@ def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: floa
     the first evaluation step with a lap rate >= threshold and the mean lap rate over the curve."""
     head = (["cell", "seeds"] + [c[1] for c in ABLATION_COLUMNS]
             + [f"first step with >= {threshold:.0%} laps", "mean lap rate over the curve"])
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = md_head(head)
     for name, folders in cells.items():
         runs = [runs_root / f for f in folders if (runs_root / f / "results.json").is_file()]
         if len(runs) < len(folders):
@@ -151,7 +151,7 @@ def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: floa
         firsts = [first_step(c, "success", threshold) for c in curves_]
         cells_.append("/".join("never" if s is None else str(s) for s in firsts))
         cells_.append(_cell([float(np.mean([e["success"] for e in c])) for c in curves_], "{:.0%}"))
-        lines.append(f"| {name} | {len(runs)} | " + " | ".join(cells_) + " |")
+        lines.append(md_row([name, len(runs), *cells_]))
     return "\n".join(lines)
 
 
