@@ -28,6 +28,13 @@ notes: |
   python scripts/train.py +recipe=pixels seed=$s                                         # pixels_s$s
   python scripts/train.py +recipe=pixels reward=driving_tile_penalty seed=$s             # pixels_tile_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt env.kwargs.wheel_low=0.0 env.kwargs.wheel_high=1.0 seed=0  # encoded_free_speed_s0
+  # the lane-pose autoencoder (same frames, an auxiliary lane head of weight 0.1) and its agents
+  python scripts/pretrain_autoencoder.py pretrain.data_dir=DATA/frames_ll20k pretrain.epochs=3 pretrain.lr=1e-3 \
+      pretrain.bf16=true pretrain.channels_last=true pretrain.num_threads=1 pretrain.lane_head_weight=0.1 hydra.run.dir=AE_LANE
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_LANE/checkpoints/best.pt seed=$s       # encoded_lanehead_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt algo.layer_norm=true seed=$s  # encoded_ln_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 seed=$s      # encoded_n3_s$s
+  python scripts/train.py +recipe=pixels algo.augment_shift=4 replay.n_step=3 replay.save=true train.total_steps=100000 seed=0  # pixels_drq_s0
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
@@ -60,6 +67,8 @@ rows:
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1])": [encoded_free_speed_s0]
   "Encoded TD3 (recipe, autoencoder with a lane-pose head)": [encoded_lanehead_s0, encoded_lanehead_s1, encoded_lanehead_s2]
   "Encoded TD3 (recipe, LayerNorm + tanh on the embedding)": [encoded_ln_s0, encoded_ln_s1, encoded_ln_s2]
+  "Encoded TD3 (recipe, 3-step returns)": [encoded_n3_s0, encoded_n3_s1, encoded_n3_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
@@ -72,8 +81,18 @@ appearance:
     on an autoencoder pretrained on randomised frames (20,000 frames, one appearance per
     teleport segment: `collect.reset_every_segment=true`). Both are evaluated on clean frames
     and on the held-out appearance set (`held_out_randomize`: darker, lower sun, stronger colour
-    casts, more noise and blur, a shifted camera, 6 distractors; ranges outside training).
-  episodes: 20
+    casts, more noise and blur, a shifted camera, 6 distractors; ranges outside training),
+    10 seeded episodes of 500 steps (about one lap) each.
+
+    ```bash
+    python scripts/collect_frames.py collect.out_dir=DATA/frames_ll20k_rand collect.total_frames=20000 collect.controller_fraction=0.3 \
+        collect.reset_every_segment=true env.kwargs.randomize.enabled=true
+    python scripts/pretrain_autoencoder.py pretrain.data_dir=DATA/frames_ll20k_rand pretrain.epochs=3 pretrain.lr=1e-3 \
+        pretrain.bf16=true pretrain.channels_last=true pretrain.num_threads=1 hydra.run.dir=AE_RAND
+    python scripts/train.py +recipe=encoded obs.checkpoint=AE_RAND/checkpoints/best.pt env.kwargs.randomize.enabled=true seed=$s  # encoded_rand_s$s
+    ```
+  episodes: 10
+  max_episode_steps: 500
   conditions:
     clean: {randomize: {enabled: false}}
     held-out appearance: {randomize: "${lane_env.held_out_randomize}"}

@@ -262,7 +262,8 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
 
 def _appearance_section(runs_root: Path, appearance: dict, protocol: dict) -> list[str]:
     """One table per appearance condition: the rows' best.pt under those env kwargs."""
-    away = {**protocol, "episodes": int(appearance.get("episodes") or protocol["episodes"])}
+    away = {**protocol, "episodes": int(appearance.get("episodes") or protocol["episodes"]),
+            "max_episode_steps": int(appearance.get("max_episode_steps") or protocol["max_episode_steps"])}
     parts = ["## Appearance: trained with and without domain randomisation",
              str(appearance.get("notes") or "").strip()]
     for condition, env_kwargs in appearance["conditions"].items():
