@@ -19,6 +19,11 @@ env:
     wheel_high: 0.75
 replay:
   capacity: 100000
+  # Saved with every checkpoint, so that train.resume=true continues the run it stopped: a
+  # raw-CNN run resumed at 15,000 steps with an empty replay fell from 40 % laps to none and
+  # stayed there to 35,000 (docs/results/learning). Small here (the filled part only: about
+  # 0.6 GB at 10,000 pixel frames, 19 MB at 10,000 embeddings).
+  save: true
 train:
   total_steps: 30000
   start_steps: 1000
