@@ -176,3 +176,26 @@ def test_same_seed_same_run(tmp_path):
                     + [{k: r.get(k) for k in ("step", "episode_return", "score")}
                        for r in read(tmp_path / name / "eval.jsonl")])
     assert rows[0] == rows[1]
+
+
+def test_a_frame_stack_trains_and_loads_back_with_its_stack(tmp_path):
+    from driving.training.factory import load_policy, make_env
+
+    env = make_env({"id": DUMMY_ID}, None, {"kind": "pixels", "frame_stack": 3})
+    first, _ = env.reset(seed=0)
+    assert first.shape == (60, 80, 9)
+    assert np.array_equal(first[..., :3], first[..., 6:])  # the first frame in every slot
+    nxt, *_ = env.step(np.array([1.0, 1.0], np.float32))
+    assert np.array_equal(nxt[..., :6], first[..., 3:]) and not np.array_equal(nxt[..., 6:], first[..., 6:])
+    env.close()
+    with pytest.raises(ValueError, match="frame stacks are for obs=pixels"):
+        make_env({"id": "Pendulum-v1"}, None, {"kind": "vector", "frame_stack": 2})
+
+    ws = Workspace(config(*PIXELS, "obs.frame_stack=2", "train.total_steps=60"), run_dir=tmp_path)
+    ws.train()
+    assert ws.config["algo"]["obs_shape"] == [60, 80, 6]
+    policy = load_policy(tmp_path / "checkpoints" / "latest.pt")
+    env = policy.make_env()
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (60, 80, 6) and policy(obs).shape == (2,)
+    env.close()

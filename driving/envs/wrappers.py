@@ -5,11 +5,13 @@ EncodeObservation runs each camera frame through a frozen pretrained encoder
 480 floats instead of a 120 x 160 x 3 image: the replay stores 480 floats a
 frame and the agents build their MLP (400 -> 300) networks for a 1-D space.
 UndistortObservation rectifies the frames of a lane env with a distorting camera.lens.
+StackFrames gives the agent the last k camera frames (obs.frame_stack).
 """
 
 from __future__ import annotations
 
 import os
+from collections import deque
 
 import cv2
 import gymnasium as gym
@@ -52,6 +54,39 @@ class EncodeObservation(gym.ObservationWrapper):
         with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.bf16):
             code = self.fused(to_input(frame, channels_last=True))
         return code.float().cpu().numpy()[0]
+
+
+class StackFrames(gym.Wrapper):
+    """The last k camera frames side by side in the channels: HxWx(3k) uint8, newest last.
+    At an episode's start the first frame fills every slot. The pixel CNN takes the 3k
+    channels as they come (DrQ-v2 and the Atari agents stack 3-4 frames, so that one
+    observation carries motion). The replay stores the stacked frames: k times the memory."""
+
+    def __init__(self, env: gym.Env, k: int):
+        super().__init__(env)
+        space = env.observation_space
+        if not (isinstance(space, spaces.Box) and space.dtype == np.uint8 and len(space.shape) == 3):
+            raise ValueError(f"obs.frame_stack needs HxWxC uint8 camera frames, but the env's "
+                             f"observation space is {space}")
+        if int(k) < 1:
+            raise ValueError(f"obs.frame_stack must be >= 1, got {k}")
+        self.k = int(k)
+        h, w, c = space.shape
+        self.observation_space = spaces.Box(0, 255, (h, w, c * self.k), np.uint8)
+        self._frames: deque[np.ndarray] = deque(maxlen=self.k)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._frames.extend([obs] * self.k)
+        return self._stack(), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._frames.append(obs)
+        return self._stack(), reward, terminated, truncated, info
+
+    def _stack(self) -> np.ndarray:
+        return np.concatenate(self._frames, axis=-1)
 
 
 class UndistortObservation(gym.ObservationWrapper):

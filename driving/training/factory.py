@@ -85,6 +85,13 @@ def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
         from driving.envs.wrappers import EncodeObservation
 
         env = EncodeObservation(env, checkpoint=obs["checkpoint"], device=obs.get("device", "cpu"))
+    stack = int(obs.get("frame_stack") or 1)
+    if stack > 1:
+        if kind != "pixels":
+            raise ValueError(f"obs.frame_stack={stack}: frame stacks are for obs=pixels, not {kind}")
+        from driving.envs.wrappers import StackFrames
+
+        env = StackFrames(env, stack)
     return env
 
 
