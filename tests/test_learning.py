@@ -70,10 +70,13 @@ def test_obs_vector_on_an_env_without_a_vector_observation_is_an_error():
                  {"kind": "vector"})
 
 
-@pytest.mark.parametrize("recipe", ["state", "encoded", "pixels"])
+@pytest.mark.parametrize("recipe", ["state", "encoded", "pixels", "pixels_drq"])
 def test_recipe_presets_compose(recipe):
     cfg = config(f"+recipe={recipe}")
-    assert cfg.obs.kind == recipe and cfg.algo._target_.endswith("TD3Agent")
+    assert cfg.obs.kind == recipe.split("_")[0] and cfg.algo._target_.endswith("TD3Agent")
+    assert cfg.replay.save  # a resumed run gets its replay back
+    if recipe == "pixels_drq":
+        assert cfg.algo.augment_shift == 4 and cfg.replay.n_step == 3 and cfg.algo.shared_encoder
     assert cfg.reward.terminal == "add" and cfg.reward.off_road_value == -10
     assert cfg.train.num_threads == 1 and cfg.eval.seed == 1_000_000
 
