@@ -32,9 +32,8 @@ notes: |
   python scripts/pretrain_autoencoder.py pretrain.data_dir=DATA/frames_ll20k pretrain.epochs=3 pretrain.lr=1e-3 \
       pretrain.bf16=true pretrain.channels_last=true pretrain.num_threads=1 pretrain.lane_head_weight=0.1 hydra.run.dir=AE_LANE
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_LANE/checkpoints/best.pt seed=$s       # encoded_lanehead_s$s
-  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt algo.layer_norm=true seed=$s  # encoded_ln_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 seed=$s      # encoded_n3_s$s
-  python scripts/train.py +recipe=pixels algo.augment_shift=4 replay.n_step=3 replay.save=true train.total_steps=100000 seed=0  # pixels_drq_s0
+  python scripts/train.py +recipe=pixels_drq train.total_steps=100000 seed=0                 # pixels_drq_s0 (stopped after its 35,000-step checkpoint)
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
@@ -49,7 +48,11 @@ notes: |
   [0, 1], beta 10, the modified critic. Budgets: 30,000 env steps for the state control,
   15,000 for every encoded and pixel row (the paper trained 300,000). encoded_s0 was launched
   with a 30,000-step budget and stopped at its 15,000-step checkpoint (nothing in a run depends
-  on its budget before it ends). The curves are the training-time evaluations (5 or 10
+  on its budget before it ends). pixels_s0 was resumed at 15,000 steps for the 3-hour
+  budget, without its replay (replay.save was off then): it fell to no laps by 20,000 and
+  stayed there to 35,000, where it was stopped (its best.pt is still the 15,000-step one;
+  the recipes now save the replay). pixels_drq_s0 ran in one go and was stopped
+  after its 35,000-step checkpoint (replay saved: `train.resume=true` continues it). The curves are the training-time evaluations (5 or 10
   episodes): state_s0's ran 500-step episodes (the recipe's 1000-step evaluations came after
   it), so its lane metres sit at half of the others'; every number in the tables comes from the
   one 1000-step protocol below.
@@ -66,7 +69,6 @@ rows:
   "Raw CNN TD3 (recipe), tile penalty": [pixels_tile_s0, pixels_tile_s1, pixels_tile_s2]
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1])": [encoded_free_speed_s0]
   "Encoded TD3 (recipe, autoencoder with a lane-pose head)": [encoded_lanehead_s0, encoded_lanehead_s1, encoded_lanehead_s2]
-  "Encoded TD3 (recipe, LayerNorm + tanh on the embedding)": [encoded_ln_s0, encoded_ln_s1, encoded_ln_s2]
   "Encoded TD3 (recipe, 3-step returns)": [encoded_n3_s0, encoded_n3_s1, encoded_n3_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0]
 generalisation:
@@ -100,6 +102,7 @@ appearance:
     "Encoded TD3 (recipe), trained clean": [encoded_s0, encoded_s1, encoded_s2]
     "Encoded TD3 (recipe), trained with randomisation": [encoded_rand_s0, encoded_rand_s1, encoded_rand_s2]
     "Raw CNN TD3 (recipe), trained clean": [pixels_s0]
+    "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), trained clean": [pixels_drq_s0]
 ablations:
   threshold: 0.9
   notes: |
@@ -147,14 +150,17 @@ conclusions: |
   34.5 m per episode, laps in 90 % of the episodes with 1.8 cm mean |lateral|, but with
   |omega| 1.8 rad/s (steering harder at speed) and 10 % of its episodes ending off the road.
 
-  **Raw CNN or embeddings?** Embeddings, by a wide margin on this CPU, at an equal budget of
-  15,000 env steps: the encoded agents lap in every episode of all 3 seeds; the raw-CNN agent
-  (one seed: its run took about 40 minutes against about 13 for an encoded one) laps in 40 %
-  of its episodes and leaves the road in the rest, with its curve still rising at the end of
-  the budget. This agrees with the paper's reason to pretrain (a smaller state space makes
-  the agent cheaper to train), and goes further than its claim (the same reward as pixels):
-  here, at this budget, only the embeddings get there. One pixel seed is too few to say how
-  far behind the raw CNN is; what it would reach at the paper's 300,000 steps was not run.
+  **Raw CNN or embeddings?** At an equal budget of 15,000 env steps, embeddings: the encoded
+  agents lap in every episode of all 3 seeds; the plain raw-CNN recipe (one seed, about 40
+  minutes against about 13 for an encoded run) laps in 40 % of its episodes. But the raw CNN
+  is not far behind once its critic cannot overfit pixels: with DrQ random shifts of every
+  frame in every update and 3-step returns (`+recipe=pixels_drq`, one seed) it drives both
+  laps of every 1000-step episode without a termination from 20,000 steps on, and its best
+  checkpoint (30,000 steps, about 80 minutes of this CPU) laps in 20 of 20 seeded episodes
+  with 3.2 cm mean |lateral| and 0.57 rad/s |omega|: the encoded agents' numbers. So the
+  paper's reason to pretrain holds here as a matter of cost (an encoded agent drives after
+  5,000-10,000 steps and 6-15 minutes; the pixel agent after 20,000 and about an hour), not of
+  what the agent can finally do. One pixel seed per configuration: the interval is unknown.
 
   **Does the tile penalty help?** No: it makes the agent leave the lane, in 3 of 3 encoded
   seeds and in the pixel seed. With delta 0.2 and R 500, entering a new tile is worth +100
@@ -172,26 +178,48 @@ conclusions: |
   counter scores as laps. The raw-CNN agent (one seed, 40 % laps at home) does not carry
   over to `loop` (0.6 m) and laps 40 % of `town`.
 
-  **Targets of the learning issue.** State TD3: met (100 % of 20 episodes, 3 of 3 seeds,
-  about 3 minutes to the best checkpoint, 7-11 minutes per 30,000-step run under a load of
-  3-5). Encoded TD3: laps met (100 %, 3 of 3) and |omega| <= 1 rad/s met (0.6-0.9), mean
-  |lateral| <= 2 cm not met (2.4-4.3 cm; the state control's is 1.8 cm), the 30-minute
-  budget met (frames 2.5 min + pretraining 10.5 min + TD3 12.5-15 min). Raw CNN: not met
-  (40 % laps after 15,000 steps, 40 min; the 3-hour run was not made). The paper's 300,000
-  encoded steps in 60 minutes: not met; at the 15,000 steps per 12.5 minutes measured here
-  they would take about 4 hours on this CPU. Overlapped collection (env steps in a spawned worker
-  while the learner updates), whole-loop env steps/s against the sequential loop on a quiet
-  machine: 1.41x for encoded runs, 1.23x for pixels, 1.01x for state (whose env step is a
-  sixth of its update, so there is little to hide), short of 1.6x; with two other trainings
-  on the cores it was 1.22x for encoded runs (docs/benchmarks/train.json).
+  **Levers (the ablation table, state recipe, 3 seeds, 6,000 steps).** Two of the recipe's
+  choices carry it: the terminal penalty added (-10) instead of -1000 replacing the step
+  (with -1000: 0/70/100 % laps, two seeds never reach 90 %) and the speed floor (without it:
+  60/100/60 %, 27 % of episodes end off the road). 3-step returns help: every seed laps by
+  2,000-3,000 steps (base: 2,000-6,000), 78 % mean lap rate over the curve against 54 %, and
+  |lateral| 2.2 cm against 3.3. Frame skip 2 halves the steps to a lap (it also doubles the
+  simulated time per step, so the lane metres are not comparable). No help at this budget:
+  expert warm-up (the PD expert with noise for the 1,000 warm-up steps: first lap at
+  3,000-5,000), LayerNorm + tanh (state inputs are already scaled), a 0.3 -> 0.05 exploration
+  decay (same laps, 2.1 cm), an |omega| penalty of 0.1 (smoother, 0.72 rad/s, one seed at
+  90 %). Batch 256 with Adam 3e-4 (CleanRL's defaults) hurts: 5/100/40 %. On the encoded
+  recipe, 3-step returns keep 100 % laps in 3 of 3 seeds, lower |omega| (0.55-0.57 rad/s)
+  and |lateral| to 2.2-3.6 cm (plain: 2.4-4.3); an autoencoder with an auxiliary lane-pose
+  head (weight 0.1) makes the embedding more linear in the lane pose (a ridge probe reads
+  lane distance at R^2 0.93 and heading at 0.84, against 0.86 and 0.76 for the plain
+  autoencoder) and its agents lap in 3 of 3 seeds, but their |lateral| is not lower (2.5-7.2
+  cm). LayerNorm on the embedding was built (`algo.layer_norm`) and not run on the encoded
+  recipe.
 
-  **Not done, and why.** The per-lever ablations (reward scale, speed floor, warm-up from the
-  expert, exploration schedule, n-step returns, frame skip, LayerNorm on the embedding, DrQ
-  augmentation and frame stacks, batch size and learning rates, an autoencoder with a
-  lane-pose head) at 3 seeds each: the CPU held two trainings at a time for the whole session
-  and the rows above used it all. The recipe is the first configuration measured to work
-  (the issue's own probe), not the result of those ablations; which of its changes matter is
-  open.
+  **Domain randomisation (the appearance section).** Trained on clean frames, the encoded
+  agents lap 10-40 % of the held-out appearance episodes (100 % clean). Trained with
+  randomisation (training ranges, a randomised autoencoder whose probe reads lane distance
+  at R^2 0.66 only) for the same 15,000 steps they do worse there, 0-20 %, and lap 80-100 %
+  of clean episodes; the DrQ raw-CNN agent, trained clean, laps 30 % of them. At this
+  budget randomisation over these ranges does not buy robustness
+  to the held-out set (its camera pose and field of view lie outside training; the
+  randomised encoder loses lane information); a longer run or a lane-pose head on the
+  randomised encoder are the next things to try.
+
+  **Targets of the learning issue.** State TD3: met (100 % of 20 episodes, 3 of 3 seeds,
+  about 3 minutes to the best checkpoint). Encoded TD3: laps met (100 %, 3 of 3) and |omega|
+  <= 1 rad/s met; mean |lateral| <= 2 cm not met (best configuration, 3-step returns: 2.2-3.6
+  cm; the state control has 1.8 cm); the 30-minute budget met. Raw CNN, >= 80 % laps within
+  3 hours: met by `+recipe=pixels_drq` (100 % at 30,000 steps, about 80 minutes; one seed);
+  not by the plain pixel recipe (40 %). The paper's 300,000 encoded steps in 60 minutes: not
+  met; at 15,000 steps per 7-13 minutes here they would take 2.5-4 hours. Overlapped
+  collection, whole-loop env steps/s against the sequential loop on a quiet machine: 1.41x
+  encoded, 1.23x pixels, 1.01x state, short of 1.6x (docs/benchmarks/train.json).
+
+  **Not done, and why.** More pixel seeds (each DrQ run is about 1.5 hours of a core here);
+  the LayerNorm and frame-stack levers on the encoded and pixel recipes (built and tested,
+  not trained); the expert warm-up, n-step and DrQ levers at 3 seeds on pixels.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
