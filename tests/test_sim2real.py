@@ -281,3 +281,20 @@ def test_an_env_with_every_knob_on_passes_gymnasiums_checker_and_renders():
     frame = e.render()
     e.close()
     assert frame.ndim == 3 and frame.shape[0] == 240
+
+
+def test_contact_sheet_script_composes_its_hydra_config_and_draws_the_grid():
+    import importlib.util
+
+    from hydra import compose, initialize_config_dir
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("contact_sheet", root / "scripts" / "contact_sheet.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    with initialize_config_dir(str(root / "conf"), version_base="1.3"):
+        cfg = compose("contact_sheet", overrides=["rows=2", "cols=2", "distractors=0"])
+    image = module.sheet(cfg)
+    assert image.shape == (240, 320, 3) and image.dtype == np.uint8
+    # the held-out row (darker, stronger colour cast) differs from the training row
+    assert not np.array_equal(image[:120], image[120:])
