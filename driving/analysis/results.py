@@ -104,6 +104,21 @@ def _cell(values: list[float], fmt: str) -> str:
     return fmt.format(mean) + (f" ± {fmt.format(half).rstrip('%')}" if len(values) > 1 else "")
 
 
+def _per_seed(summaries: list[dict]) -> str:
+    """Each seed's lap rate in brackets (with three seeds, they say more than an interval)."""
+    if len(summaries) < 2:
+        return ""
+    return " (" + "/".join(f"{s['success']:.0%}" for s in summaries) + ")"
+
+
+def _present(runs_root: Path, name: str, folders: list[str], marker: str = "checkpoints") -> list[Path]:
+    """The row's run folders that hold `marker`, with a warning naming the missing ones' count."""
+    runs = [runs_root / f for f in folders if (runs_root / f / marker).exists()]
+    if len(runs) < len(folders):
+        log.warning("row %s: %d of %d runs found under %s", name, len(runs), len(folders), runs_root)
+    return runs
+
+
 def table(rows: dict[str, list[dict]]) -> str:
     """Rows of evaluation summaries (one per seed) -> Markdown, mean ± 95 % interval."""
     head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min"] + [c[1] for c in COLUMNS]
@@ -114,8 +129,7 @@ def table(rows: dict[str, list[dict]]) -> str:
         wall = _cell([r["wall_min"] for r in results if "wall_min" in r], "{:.0f}") if any(
             "wall_min" in r for r in results) else "-"
         cells = [_cell([r["summary"][key] for r in results], fmt) for key, _, fmt in COLUMNS]
-        if len(results) > 1:  # with three seeds, the seeds say more than an interval does
-            cells[0] += " (" + "/".join(f"{r['summary']['success']:.0%}" for r in results) + ")"
+        cells[0] += _per_seed([r["summary"] for r in results])
         lines.append(md_row([name, len(results), budget, best_at, wall, *cells]))
     return "\n".join(lines)
 
@@ -138,16 +152,13 @@ def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: floa
             + [f"first step with >= {threshold:.0%} laps", "mean lap rate over the curve"])
     lines = md_head(head)
     for name, folders in cells.items():
-        runs = [runs_root / f for f in folders if (runs_root / f / "results.json").is_file()]
-        if len(runs) < len(folders):
-            log.warning("ablation %s: %d of %d runs have results.json", name, len(runs), len(folders))
+        runs = _present(runs_root, name, folders, "results.json")
         if not runs:
             continue
         finals = [json.loads((r / "results.json").read_text())["summary"] for r in runs]
         curves_ = [read_jsonl(r / "eval.jsonl") for r in runs]
         cells_ = [_cell([f[key] for f in finals], fmt) for key, _, fmt in ABLATION_COLUMNS]
-        if len(runs) > 1:
-            cells_[0] += " (" + "/".join(f"{f['success']:.0%}" for f in finals) + ")"
+        cells_[0] += _per_seed(finals)
         firsts = [first_step(c, "success", threshold) for c in curves_]
         cells_.append("/".join("never" if s is None else str(s) for s in firsts))
         cells_.append(_cell([float(np.mean([e["success"] for e in c])) for c in curves_], "{:.0%}"))
@@ -220,9 +231,7 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[Path]] = {}
     for name, folders in rows_cfg.items():
-        present = [runs_root / f for f in folders if (runs_root / f / "checkpoints").is_dir()]
-        if len(present) < len(folders):
-            log.warning("row %s: %d of %d runs found under %s", name, len(present), len(folders), runs_root)
+        present = _present(runs_root, name, folders)
         if present:
             rows[name] = present
     results = {name: [evaluate_run(r, protocol) for r in runs] for name, runs in rows.items()}
@@ -269,7 +278,7 @@ def _appearance_section(runs_root: Path, appearance: dict, protocol: dict) -> li
     for condition, env_kwargs in appearance["conditions"].items():
         rows = {}
         for name, folders in appearance["rows"].items():
-            runs = [runs_root / f for f in folders if (runs_root / f / "checkpoints").is_dir()]
+            runs = _present(runs_root, name, folders)
             if runs:
                 rows[name] = [evaluate_run(r, away, env_kwargs=env_kwargs,
                                            tag=f"appearance_{condition}") for r in runs]

@@ -22,16 +22,22 @@ from gymnasium import spaces
 from autoencoder.model import load_autoencoder, to_input
 
 
+def camera_space(env: gym.Env, who: str) -> spaces.Box:
+    """The env's observation space, which must be HxWxC uint8 camera frames for `who`."""
+    space = env.observation_space
+    if not (isinstance(space, spaces.Box) and space.dtype == np.uint8 and len(space.shape) == 3):
+        raise ValueError(f"{who} needs HxWxC uint8 camera frames, but the env's "
+                         f"observation space is {space}")
+    return space
+
+
 class EncodeObservation(gym.ObservationWrapper):
     """uint8 HxWx3 frames -> float32 embeddings (embedding_dim,) by a frozen encoder."""
 
     def __init__(self, env: gym.Env, checkpoint: str | os.PathLike, device: str = "cpu",
                  bf16: bool = False, embedding_dim: int | None = None):
         super().__init__(env)
-        space = env.observation_space
-        if not (isinstance(space, spaces.Box) and space.dtype == np.uint8 and len(space.shape) == 3):
-            raise ValueError(f"EncodeObservation needs HxWxC uint8 camera frames, but the env's "
-                             f"observation space is {space}")
+        space = camera_space(env, "EncodeObservation")
         if checkpoint is None or str(checkpoint) in ("", "???"):
             raise ValueError("obs=encoded needs obs.checkpoint=/path/to/best.pt (written by "
                              "scripts/pretrain_autoencoder.py)")
@@ -64,10 +70,7 @@ class StackFrames(gym.Wrapper):
 
     def __init__(self, env: gym.Env, k: int):
         super().__init__(env)
-        space = env.observation_space
-        if not (isinstance(space, spaces.Box) and space.dtype == np.uint8 and len(space.shape) == 3):
-            raise ValueError(f"obs.frame_stack needs HxWxC uint8 camera frames, but the env's "
-                             f"observation space is {space}")
+        space = camera_space(env, "obs.frame_stack")
         if int(k) < 1:
             raise ValueError(f"obs.frame_stack must be >= 1, got {k}")
         self.k = int(k)
