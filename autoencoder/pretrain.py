@@ -161,6 +161,7 @@ def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
     (run_dir / "recon").mkdir(parents=True, exist_ok=True)
     if p.num_threads:
         torch.set_num_threads(int(p.num_threads))
+    torch.set_flush_denormal(bool(p.get("flush_denormal", True)))
     torch.manual_seed(int(cfg.seed))
     device = torch.device(str(cfg.device))
     train_set = FrameDataset(p.data_dir, "train", p.get("max_train_frames"))

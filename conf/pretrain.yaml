@@ -29,6 +29,9 @@ pretrain:
   channels_last: true
   # torch.set_num_threads for this job; null: leave torch's default.
   num_threads: null
+  # Flush denormal floats to zero (torch.set_flush_denormal): x86 arithmetic on them is slow,
+  # and Adam's moments of often-zero activations decay into them.
+  flush_denormal: true
   # Weight of an auxiliary lane-pose head on the embedding (predicts lane distance / 0.1 m,
   # sin and cos of the heading error from the shards' lane records); 0: the paper's plain
   # reconstruction. The head is dropped after pretraining (agents read the embedding).

@@ -212,6 +212,17 @@ def test_benchmark_measure_reports_rate_and_load():
     assert "loadavg_before" in row and "loadavg_after" in row
 
 
+def test_denormal_adam_benchmark_restores_the_flush_mode():
+    from driving.analysis.bench_agent import flushes_denormals, measure_denormal_adam
+
+    for mode in (False, True):
+        torch.set_flush_denormal(mode)
+        row = measure_denormal_adam(steps=2)
+        assert row["plain"]["ms_per_step"] > 0 and row["flush"]["ms_per_step"] > 0
+        assert row["plain_over_flush"] > 0 and "loadavg_before" in row["flush"]
+        assert flushes_denormals() is mode  # the mode is back as it was
+
+
 def test_vector_hidden_widths_are_config():
     from driving.agents.td3 import TD3Agent
 

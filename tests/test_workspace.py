@@ -144,6 +144,18 @@ def test_global_state_is_reset_per_job():
     torch.set_num_threads(1)
 
 
+def test_denormals_are_flushed_per_job_unless_asked_not_to():
+    from driving.analysis.bench_agent import flushes_denormals
+
+    set_global_state(0, 1, flush_denormal=False)
+    assert not flushes_denormals()
+    set_global_state(0, 1)  # the default, as train.flush_denormal
+    assert flushes_denormals()
+    assert config().train.flush_denormal is True
+    ws_cfg = config("train.flush_denormal=false")
+    assert ws_cfg.train.flush_denormal is False
+
+
 def test_modified_configs_and_replay_sizes():
     assert config().replay.capacity == 10_000
     cfg = config("algo=td3_modified")

@@ -75,6 +75,46 @@ def measure(obs_shape: tuple[int, ...], obs_kind: str, batch_size: int, warmup: 
     }
 
 
+def flushes_denormals() -> bool:
+    """Whether this thread flushes denormals to zero now (torch has no getter)."""
+    return bool((torch.tensor([1e-39], dtype=torch.float32) * 1.0).item() == 0.0)
+
+
+def measure_denormal_adam(steps: int = 200, fraction: float = 0.4) -> dict[str, Any]:
+    """The fused Adam step of the encoded critic's parameters (2 x (482x400, 400x300, 300x1))
+    with a `fraction` of the moments denormal and their gradients zero, as a run on ReLU
+    embeddings leaves them (inputs that are exactly zero give zero gradients, and the moments
+    decay below float32's smallest normal), with torch.set_flush_denormal off and on."""
+    shapes = [(2, 482, 400), (2, 1, 400), (2, 400, 300), (2, 1, 300), (2, 300, 1), (2, 1, 1)]
+    rates = {}
+    was_flushing = flushes_denormals()
+    for flush in (False, True):
+        torch.set_flush_denormal(flush)
+        gen = torch.Generator().manual_seed(0)
+        params = [torch.nn.Parameter(torch.randn(s, generator=gen) * 0.05) for s in shapes]
+        opt = torch.optim.Adam(params, lr=1e-3, fused=True)
+        for p in params:
+            p.grad = torch.randn(p.shape, generator=gen) * 1e-3
+        opt.step()
+        for p in params:
+            dead = torch.rand(p.shape, generator=gen) < fraction
+            p.grad[dead] = 0.0
+            state = opt.state[p]
+            state["exp_avg"][dead] = 1e-39
+            state["exp_avg_sq"][dead] = 1e-39
+        load_before = loadavg()
+        start = time.perf_counter()
+        for _ in range(steps):
+            opt.step()
+        rates["flush" if flush else "plain"] = {
+            "ms_per_step": round((time.perf_counter() - start) / steps * 1e3, 4),
+            "loadavg_before": load_before, "loadavg_after": loadavg()}
+    torch.set_flush_denormal(was_flushing)
+    rates["plain_over_flush"] = round(rates["plain"]["ms_per_step"]
+                                      / rates["flush"]["ms_per_step"], 3)
+    return rates
+
+
 def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
         vector_batches: tuple[int, ...] = (64, 256)) -> dict[str, Any]:
@@ -98,6 +138,9 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
                                    bf16=bf16))
             print(json.dumps(vectors[-1]), flush=True)
 
+    denormal_adam = measure_denormal_adam()
+    print(json.dumps({"denormal_adam": denormal_adam}), flush=True)
+
     def rate(rows: list[dict], **match: Any) -> float:
         return next(r["updates_per_s"] for r in rows
                     if all(r.get(k) == v for k, v in match.items()))
@@ -117,6 +160,7 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         "pixels": pixels,
         "vector": vectors,
         "ratios": ratios,
+        "denormal_adam": denormal_adam,
         "targets": {
             "shared_bf16_cl_over_separate_fp32_at_least": 3.0,
             "vector_batch256_updates_per_s_at_least": 150.0,

@@ -63,6 +63,10 @@ class TrainConfig:
     num_threads: int = 1
     """torch threads of the learner. One by default: on this 2-core machine the renderer wants a core,
     and two threads measured 3-7x slower than one under a busy neighbour."""
+    flush_denormal: bool = True
+    """Flush denormal floats to zero (torch.set_flush_denormal) in the learner's process.
+    Adam's moments of inputs that are often exactly zero (a ReLU embedding) decay into denormals,
+    and x86 arithmetic on them is slow: the fused Adam step measured 6x faster with this on."""
     render_threads: int | None = 1
     """Threads of Mesa's CPU renderer (LP_NUM_THREADS) in this process and its env workers, unless
     the environment already sets it; null: Mesa's default (every core, against the learner)."""

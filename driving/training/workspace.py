@@ -58,9 +58,10 @@ def _hydra_run_dir() -> Path:
     return Path(HydraConfig.get().runtime.output_dir)
 
 
-def set_global_state(seed: int, num_threads: int) -> None:
+def set_global_state(seed: int, num_threads: int, flush_denormal: bool = True) -> None:
     """Per job: multirun jobs may share one process, so nothing may leak between them."""
     torch.set_num_threads(int(num_threads) if num_threads else os.cpu_count() or 1)
+    torch.set_flush_denormal(bool(flush_denormal))
     random.seed(seed)
     np.random.seed(seed)
     torch.manual_seed(seed)
@@ -99,7 +100,7 @@ class Workspace:
         self.replay_path = self.run_dir / "checkpoints" / "replay.pt"
         if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
             raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
-        set_global_state(cfg.seed, cfg.train.num_threads)
+        set_global_state(cfg.seed, cfg.train.num_threads, cfg.train.get("flush_denormal", True))
         if cfg.train.render_threads:  # before any EGL context exists; spawned workers inherit it
             os.environ.setdefault("LP_NUM_THREADS", str(int(cfg.train.render_threads)))
 
