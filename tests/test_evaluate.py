@@ -44,6 +44,30 @@ def test_pd_controller_completes_laps_and_stays_in_lane():
     env.close()
 
 
+def test_centred_metres_weigh_progress_by_nearness_to_the_lane_centre():
+    env = gym.make("duckdrive/LaneFollowing-v0", map="loop", max_episode_steps=300)
+    pol = ExpertPolicy(env, LaneFollowingController(speed=0.7))
+    _, (record,) = evaluate(env, pol, episodes=1, seed=1)
+    assert set(LaneMetrics.KEYS) <= set(record)  # KEYS names what end() returns
+    assert set(record) - set(LaneMetrics.KEYS) <= {"seed", "episode_return", "episode_length",
+                                                     "terminated", "truncated"} | {
+        k for k in record if k.startswith("reward_terms/")}
+    lane = record["clean_lane_distance_m"]
+    # the expert drives within ~1 cm of the centre: nearly every metre counts
+    assert 0.85 * lane < record["centred_lane_distance_m"] <= lane
+    m = LaneMetrics()
+    m.begin(env, {"x": 0.0, "y": 0.0, "tile": (0, 0)})
+    for lateral in (0.0, 0.05, 0.2):  # 1 m each at the centre, half-way, outside the tolerance
+        m.step(env, {"progress": 1.0, "x": 0.0, "y": 0.0, "omega": 0.0, "on_lane": True,
+                     "lane_dist": lateral, "lane_angle": 0.0, "tile": (0, 0)})
+    m.step(env, {"progress": 1.0, "x": 0.0, "y": 0.0, "omega": 0.0, "on_lane": False,
+                 "tile": (0, 0)})
+    end_info = {"collided": False, "off_road": False, "dt": 0.1}
+    assert m.end(env, end_info, False)["centred_lane_distance_m"] == pytest.approx(1.5)
+    assert m.end(env, end_info, True)["centred_lane_distance_m"] == 0.0
+    env.close()
+
+
 def test_fixed_start_poses_are_seeded():
     env = gym.make("duckdrive/LaneFollowing-v0", map="town")
     metrics = LaneMetrics()

@@ -92,6 +92,23 @@ def test_impossible_values_fail_before_anything_is_built(override, key, tmp_path
     assert not (tmp_path / "train.jsonl").exists()
 
 
+def test_an_unknown_eval_criterion_fails_before_anything_is_built(tmp_path):
+    with pytest.raises(ValueError, match=r"eval\.criterion='lane_metres'.*clean_lane_distance_m"):
+        Workspace(config("eval.criterion=lane_metres"), run_dir=tmp_path)
+    assert not (tmp_path / "train.jsonl").exists()
+
+
+def test_best_checkpoint_by_a_chosen_criterion(tmp_path):
+    ws = Workspace(config(*TINY_STATE, "eval.criterion=centred_lane_distance_m"), run_dir=tmp_path)
+    ws.train()
+    evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
+    assert all(e["criterion"] == "centred_lane_distance_m" for e in evals)
+    assert all(e["score"] == e["centred_lane_distance_m"] for e in evals)
+    best = max(evals, key=lambda e: e["score"])
+    state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
+    assert state["step"] == best["step"]
+
+
 def test_wrong_types_fail_at_composition_naming_the_key():
     with pytest.raises((ConfigCompositionException, ValidationError), match="total_steps"):
         config("train.total_steps=abc")

@@ -40,9 +40,15 @@ class Start:
     options: dict = field(default_factory=dict)
 
 
+COMMON_KEYS = ("episode_return", "episode_length", "terminated", "truncated")
+"""Summary keys of every env's evaluation, besides its metric object's KEYS."""
+
+
 class EpisodeMetrics(Protocol):
     criterion: str
     """The summary key the best checkpoint maximises."""
+    KEYS: tuple[str, ...]
+    """The keys `end` returns (a test holds them equal)."""
 
     def starts(self, env: Any, n: int, seed: int) -> list[Start]: ...
     def begin(self, env: Any, info: dict) -> None: ...
@@ -54,6 +60,7 @@ class ReturnMetrics:
     """Any env: the return alone (Pendulum and other Gymnasium envs)."""
 
     criterion = "episode_return"
+    KEYS = ("success",)
 
     def starts(self, env: Any, n: int, seed: int) -> list[Start]:
         return [Start(seed + k) for k in range(n)]
@@ -81,10 +88,20 @@ class LaneMetrics:
     for an episode that terminated: the best-checkpoint criterion), path_length_m,
     tiles_visited, laps, mean/median |lateral| and |heading error| while on the lane,
     off_lane_steps, collided, off_road, mean_abs_omega (rad/s),
-    net_displacement_per_step_m (near 0 with a high |omega|: spinning), survival_time_s.
+    net_displacement_per_step_m (near 0 with a high |omega|: spinning), survival_time_s,
+    centred_lane_distance_m (clean lane metres, each step's progress weighted by
+    1 - |lateral| / CENTRE_TOLERANCE_M, floored at 0, and 0 off the lane: among policies
+    that all lap, it prefers the one nearest the lane centre; `eval.criterion` picks it).
     """
 
     criterion = "clean_lane_distance_m"
+    KEYS = ("success", "lane_distance_m", "clean_lane_distance_m", "centred_lane_distance_m",
+            "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m", "median_abs_lateral_m",
+            "mean_abs_heading_rad", "median_abs_heading_rad", "off_lane_steps", "collided",
+            "off_road", "mean_abs_omega", "net_displacement_per_step_m", "survival_time_s")
+    CENTRE_TOLERANCE_M = 0.1
+    """|lateral| at which a step's progress stops counting for centred_lane_distance_m
+    (about the half-width of a Duckietown lane)."""
 
     def starts(self, env: Any, n: int, seed: int) -> list[Start]:
         """n start poses for the env's map, the same for every policy evaluated with this seed."""
@@ -97,7 +114,7 @@ class LaneMetrics:
         self.start_tile = self.prev_tile = info["tile"]
         self.visited, self.since_lap = {self.start_tile}, set()
         self.lateral, self.heading, self.omega = [], [], []
-        self.lane_m = self.path_m = 0.0
+        self.lane_m = self.path_m = self.centred_m = 0.0
         self.laps = self.off_lane = self.steps = 0
 
     def step(self, env: Any, info: dict) -> None:
@@ -110,6 +127,8 @@ class LaneMetrics:
         if info["on_lane"]:
             self.lateral.append(abs(float(info["lane_dist"])))
             self.heading.append(abs(float(info["lane_angle"])))
+            self.centred_m += float(info["progress"]) * max(
+                0.0, 1.0 - self.lateral[-1] / self.CENTRE_TOLERANCE_M)
         else:
             self.off_lane += 1
         tile = info["tile"]
@@ -131,6 +150,7 @@ class LaneMetrics:
             "success": float(self.laps >= 1 and not terminated),
             "lane_distance_m": self.lane_m,
             "clean_lane_distance_m": 0.0 if terminated else self.lane_m,
+            "centred_lane_distance_m": 0.0 if terminated else self.centred_m,
             "path_length_m": self.path_m,
             "tiles_visited": float(len(self.visited - {None})),
             "laps": float(self.laps),
@@ -157,6 +177,8 @@ class NavMetrics:
     """
 
     criterion = "reached_goal"
+    KEYS = ("success", "reached_goal", "collided", "timed_out", "path_ratio", "time_s",
+            "straight_line_m")
 
     def starts(self, env: Any, n: int, seed: int) -> list[Start]:
         return [Start(seed + k) for k in range(n)]
@@ -188,10 +210,15 @@ METRICS: dict[str, type] = {
 }
 
 
+def metrics_class(env_id: str) -> type:
+    """The registered metric class of an env id (ReturnMetrics for any other env)."""
+    return METRICS.get(env_id, ReturnMetrics)
+
+
 def metrics_for(env: Any) -> EpisodeMetrics:
     """The registered metric object of the env's id (ReturnMetrics for any other env)."""
     spec = getattr(env, "spec", None) or getattr(env.unwrapped, "spec", None)
-    return METRICS.get(spec.id if spec is not None else "", ReturnMetrics)()
+    return metrics_class(spec.id if spec is not None else "")()
 
 
 def summarize(records: list[dict[str, Any]]) -> dict[str, float]:

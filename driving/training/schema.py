@@ -97,6 +97,10 @@ class EvalConfig:
     max_episode_steps: int | None = None
     """Episode limit of the evaluation env; null: the env's (lane: 500 steps, which at the speed
     floor's 0.9 m/s is about one lap of large_loop, so a lap needs a longer evaluation)."""
+    criterion: str | None = None
+    """The evaluation summary key best.pt maximises; null: the env's own (lane following:
+    clean_lane_distance_m; centred_lane_distance_m also weighs each metre by how near the lane
+    centre it was driven; navigation: reached_goal; other envs: episode_return)."""
     video: bool = True
     """An mp4 of the first episode of each evaluation, in videos/."""
     video_fps: int = 30
@@ -226,5 +230,13 @@ def validate(cfg: DictConfig) -> None:
     if warmup == "expert" and (get("train.num_envs") != 1 or get("train.overlap")):
         raise ValueError("config: train.warmup.policy=expert reads the env's privileged state in the "
                          "learner's process: it needs train.num_envs=1 and train.overlap=false")
+    criterion = get("eval.criterion")
+    if criterion is not None:
+        from driving.training.metrics import COMMON_KEYS, metrics_class
+
+        known = (*COMMON_KEYS, *metrics_class(str(get("env.id"))).KEYS)
+        if criterion not in known:
+            raise ValueError(f"config: eval.criterion={criterion!r} is not a metric of "
+                             f"{get('env.id')}'s evaluation; its metrics: {', '.join(known)}")
     if get("replay.capacity") < 2 * get("train.num_envs"):
         raise ValueError("config: replay.capacity must hold at least 2 frames per env")

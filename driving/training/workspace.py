@@ -129,6 +129,7 @@ class Workspace:
         self.expert = instantiate(t.warmup.expert) if t.warmup.policy == "expert" else None
         self.warmup_rng = np.random.default_rng([int(cfg.seed), 7])
         self.eval_metrics = metrics_for(self.eval_env)
+        self.criterion = str(cfg.eval.get("criterion") or self.eval_metrics.criterion)
         self.eval_seed = int(cfg.eval.seed if cfg.eval.seed is not None else cfg.seed + EVAL_SEED_OFFSET)
         self._eval_starts = None  # drawn once: every evaluation meets the same starts
 
@@ -271,19 +272,19 @@ class Workspace:
         summary, records = evaluate(self.eval_env, lambda obs: self.agent.act(obs, explore=False),
                                     n, self.eval_seed, on_episode, starts)
         video_path = self.video.save()
-        score = float(summary.get(self.eval_metrics.criterion, math.nan))
+        score = float(summary.get(self.criterion, math.nan))
         self.last_eval, self.last_eval_step = score, self.step
         if not final and score > self.best_score:
             self.best_score = score
             self.save(self.best_path, quiet=True)
-        summary = {**summary, "criterion": self.eval_metrics.criterion, "score": score,
+        summary = {**summary, "criterion": self.criterion, "score": score,
                    "best_score": self.best_score, "eval_wall_s": time.perf_counter() - t0}
         if video_path is not None:
             summary["video"] = str(video_path.relative_to(self.run_dir))
         if not final:  # the final evaluation's record is results.json
             self.logger.log("eval", summary, self.step)
         log.info("eval at step %d: %s %.3f (best %.3f), return %.2f over %d episodes", self.step,
-                 self.eval_metrics.criterion, score, self.best_score, summary["episode_return"], n)
+                 self.criterion, score, self.best_score, summary["episode_return"], n)
         if final:
             write_text(self.run_dir / "results.json", _json({"summary": summary, "episodes": records}))
         return summary
