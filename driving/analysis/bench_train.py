@@ -1,7 +1,7 @@
 """Whole-loop training throughput: sequential versus overlapped, measured in one run.
 
     python scripts/benchmark.py train                      # state and pixel runs
-    python scripts/benchmark.py train autoencoder=AE.pt    # and encoded runs
+    python scripts/benchmark.py train autoencoder=AE.pt    # and encoded runs (recipe and paper preset)
 
 Each variant trains the recipe (`+recipe=<obs>`) for `steps` env steps from a
 fresh run folder: sequential (one env in the learner's process, env step then
@@ -33,18 +33,25 @@ def _config(overrides: list[str]):
         return compose("train", overrides=overrides)
 
 
+PAPER = {"paper_encoded": ["+experiment=paper_ddpg_encoded"]}
+"""Kinds that train a paper preset instead of a recipe: the paper's DDPG on embeddings (its
+300,000-step run is the issue's budget; `paper_encoded/300k_min_*` is that many steps at the
+measured whole-loop rate, evaluation excluded)."""
+
+
 def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str | None) -> dict:
     """One training run of `steps` env steps; whole-loop rates."""
     from driving.training.workspace import Workspace
 
     os.environ.setdefault("WANDB_MODE", "disabled")
     start = min(500, steps // 4)
-    overrides = [f"+recipe={obs}", "logger=none", "train.progress=false", f"train.total_steps={steps}",
+    base = PAPER[obs] if obs in PAPER else [f"+recipe={obs}"]
+    overrides = [*base, "logger=none", "train.progress=false", f"train.total_steps={steps}",
                  f"train.start_steps={start}", f"eval.every={10 * steps}", "eval.episodes=1",
                  "eval.final_episodes=0", f"checkpoint.every={10 * steps}", "replay.capacity=20000",
                  f"train.overlap={str(overlap).lower()}", f"train.num_envs={num_envs}",
                  "env.max_episode_steps=200"]
-    if obs == "encoded":
+    if "encoded" in obs:
         overrides.append(f"obs.checkpoint={autoencoder}")
     with tempfile.TemporaryDirectory() as run_dir:
         ws = Workspace(_config(overrides), run_dir=run_dir)
@@ -60,10 +67,10 @@ def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str
 
 
 def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 600,
-        kinds: str = "state,pixels,encoded") -> dict:
+        kinds: str = "state,pixels,encoded,paper_encoded") -> dict:
     """Each obs kind (comma-separated `kinds`; encoded needs `autoencoder`) sequential, then
     overlapped with one and with two env workers."""
-    kinds = [k for k in kinds.split(",") if k != "encoded" or autoencoder]
+    kinds = [k for k in kinds.split(",") if "encoded" not in k or autoencoder]
     out: dict = {"loadavg_before": loadavg(), "results": [], "ratios": {}}
     for obs in kinds:
         n = pixel_steps if obs == "pixels" else steps
@@ -74,5 +81,11 @@ def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 60
             out["results"].append(over)
             out["ratios"][f"{obs}/overlap_{workers}env_over_sequential"] = round(
                 over["env_steps_per_s"] / seq["env_steps_per_s"], 2)
+            if obs in PAPER:
+                out["ratios"][f"{obs}/300k_min_overlap_{workers}env"] = round(
+                    300_000 / over["env_steps_per_s"] / 60, 1)
+        if obs in PAPER:
+            out["ratios"][f"{obs}/300k_min_sequential"] = round(
+                300_000 / seq["env_steps_per_s"] / 60, 1)
     out["loadavg_after"] = loadavg()
     return out
