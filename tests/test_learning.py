@@ -104,6 +104,7 @@ def test_best_checkpoint_by_a_chosen_criterion(tmp_path):
     evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
     assert all(e["criterion"] == "centred_lane_distance_m" for e in evals)
     assert all(e["score"] == e["centred_lane_distance_m"] for e in evals)
+    assert ws.timing["env_s"] > 0 and ws.timing["update_s"] > 0  # the loop's split (benchmark)
     best = max(evals, key=lambda e: e["score"])
     state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
     assert state["step"] == best["step"]

@@ -9,7 +9,9 @@ update), and overlapped (`train.overlap=true`: the env steps in a spawned worker
 while the learner updates; with `num_envs` workers). The figure is env steps and
 updates per second of the whole loop (wall clock from the first step to the
 last, construction and evaluation excluded), with /proc/loadavg beside it; the
-ratio overlapped / sequential is what the variants are compared by.
+ratio overlapped / sequential is what the variants are compared by. The sequential row
+also splits its wall clock into env stepping, updates and the rest, and `overlap_bound` is
+the ratio overlap could at best reach on two cores: wall / (rest + max(env, updates)).
 """
 
 from __future__ import annotations
@@ -61,9 +63,18 @@ def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str
         evals = [json.loads(line) for line in (Path(run_dir) / "eval.jsonl").read_text().splitlines()]
         wall -= sum(e["eval_wall_s"] for e in evals)
         updates = ws.agent.num_updates
-    return {"obs": obs, "overlap": overlap, "num_envs": num_envs, "steps": steps,
-            "wall_s": round(wall, 2), "env_steps_per_s": round(steps / wall, 1),
-            "updates_per_s": round(updates / wall, 1), "updates": updates, "loadavg": loadavg()}
+        env_s, update_s = ws.timing["env_s"], ws.timing["update_s"]
+    row = {"obs": obs, "overlap": overlap, "num_envs": num_envs, "steps": steps,
+           "wall_s": round(wall, 2), "env_steps_per_s": round(steps / wall, 1),
+           "updates_per_s": round(updates / wall, 1), "updates": updates,
+           "env_s": round(env_s, 2), "update_s": round(update_s, 2), "loadavg": loadavg()}
+    if not overlap:
+        # What overlap could at best give this loop on two cores: the env step and the updates
+        # side by side, the rest (acting, the replay, bookkeeping) still in series.
+        rest = max(0.0, wall - env_s - update_s)
+        row["other_s"] = round(rest, 2)
+        row["overlap_bound"] = round(wall / (rest + max(env_s, update_s)), 2)
+    return row
 
 
 def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 600,
@@ -81,6 +92,7 @@ def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 60
             out["results"].append(over)
             out["ratios"][f"{obs}/overlap_{workers}env_over_sequential"] = round(
                 over["env_steps_per_s"] / seq["env_steps_per_s"], 2)
+            out["ratios"][f"{obs}/overlap_bound"] = seq["overlap_bound"]
             if obs in PAPER:
                 out["ratios"][f"{obs}/300k_min_overlap_{workers}env"] = round(
                     300_000 / over["env_steps_per_s"] / 60, 1)

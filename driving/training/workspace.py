@@ -134,6 +134,9 @@ class Workspace:
         self._eval_starts = None  # drawn once: every evaluation meets the same starts
 
         self.step = self.episode = 0
+        # Seconds of this process's loop spent stepping the envs and updating (overlapped:
+        # env_s is the whole step, the updates done while the workers stepped included).
+        self.timing = {"env_s": 0.0, "update_s": 0.0}
         self.last_eval, self.best_score = math.nan, -math.inf
         self.last_eval_step = self.last_save_step = -1
         resume_step = None
@@ -171,6 +174,7 @@ class Workspace:
                     owed = self._updates(owed, n)
                 steps = self.envs.step_wait()
                 env_time = time.perf_counter() - t0
+                self.timing["env_s"] += env_time
                 self.step += n
                 for k in range(n):
                     done = bool(steps.terminated[k] or steps.truncated[k])
@@ -232,7 +236,9 @@ class Workspace:
         while owed >= 1:
             self.update_stats.add(self.agent.update(self.replay.sample(self.agent.batch_size)))
             owed -= 1
-        self.update_stats.time += time.perf_counter() - t0
+        elapsed = time.perf_counter() - t0
+        self.update_stats.time += elapsed
+        self.timing["update_s"] += elapsed
         return owed
 
     def _log_episode(self, episode: _EpisodeStats, terminated: bool) -> None:
