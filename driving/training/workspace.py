@@ -133,6 +133,11 @@ class Workspace:
         self.eval_seed = int(cfg.eval.seed if cfg.eval.seed is not None else cfg.seed + EVAL_SEED_OFFSET)
         self._eval_starts = None  # drawn once: every evaluation meets the same starts
 
+        # What the loop reads every step, as plain Python (a DictConfig lookup costs about as
+        # much as the state env's whole step would let it).
+        plain = OmegaConf.to_object(cfg.train)  # the schema's TrainConfig (a dict if untyped)
+        self._train = cfg.train if isinstance(plain, dict) else plain
+        self._noise = float(cfg.algo.exploration_noise)
         self.step = self.episode = 0
         # Seconds of this process's loop spent stepping the envs and updating (overlapped:
         # env_s is the whole step, the updates done while the workers stepped included).
@@ -154,8 +159,9 @@ class Workspace:
     # -- the loop -------------------------------------------------------------------------
     def train(self) -> float:
         """Train to train.total_steps (all envs' steps); return the last evaluation's criterion."""
-        cfg, t = self.cfg, self.cfg.train
+        cfg, t = self.cfg, self._train
         n, total = int(t.num_envs), int(t.total_steps)
+        eval_every, checkpoint_every = int(cfg.eval.every), int(cfg.checkpoint.every)
         obs = self.envs.reset(self.episode)
         for k in range(n):
             self.replay.start_episode(k, obs[k])
@@ -193,10 +199,10 @@ class Workspace:
                         episodes[k] = _EpisodeStats()
                         self.replay.start_episode(k, steps.next_obs[k])
                 obs = steps.next_obs
-                if self._crossed(cfg.eval.every):
+                if self._crossed(eval_every):
                     self.evaluate()
                     bar.set_postfix(eval=f"{self.last_eval:.2f}", refresh=False)
-                if self._crossed(cfg.checkpoint.every):
+                if self._crossed(checkpoint_every):
                     self.save()
                 bar.update(n)
         self.envs.close()
@@ -204,21 +210,21 @@ class Workspace:
 
     def _crossed(self, every: int) -> bool:
         """True on the step that reaches a multiple of `every` (num_envs steps at a time)."""
-        return self.step // every > (self.step - int(self.cfg.train.num_envs)) // every
+        return self.step // every > (self.step - int(self._train.num_envs)) // every
 
     def _schedules(self) -> None:
-        t = self.cfg.train
+        t = self._train
         e = t.exploration
         self.agent.exploration_noise = exploration_at(
-            self.step, float(self.cfg.algo.exploration_noise), e.final, int(e.decay_steps))
+            self.step, self._noise, e.final, int(e.decay_steps))
         c = t.curriculum
         if c.method and self.step % max(int(c.every), 1) < int(t.num_envs):
             self.envs.call(c.method, min(1.0, self.step / max(int(c.steps), 1)))
 
     def _act(self, obs: np.ndarray) -> np.ndarray:
-        if self.step < int(self.cfg.train.start_steps):
+        if self.step < int(self._train.start_steps):
             if self.expert is not None:
-                return self.envs.expert_actions(self.expert, float(self.cfg.train.warmup.noise),
+                return self.envs.expert_actions(self.expert, float(self._train.warmup.noise),
                                                 self.warmup_rng)
             if self.envs.env is not None:  # one env: the action space's own stream, as before
                 return self.envs.action_space.sample()[None]
@@ -228,7 +234,7 @@ class Workspace:
 
     def _updates(self, owed: float, n: int) -> float:
         """Pay the updates owed for n env steps (updates_per_step each), once training starts."""
-        t = self.cfg.train
+        t = self._train
         if self.step < int(t.start_steps) or len(self.replay) < self.agent.batch_size:
             return owed
         owed += float(t.updates_per_step) * n
