@@ -34,6 +34,9 @@ notes: |
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_LANE/checkpoints/best.pt seed=$s       # encoded_lanehead_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 seed=$s      # encoded_n3_s$s
   python scripts/train.py +recipe=pixels_drq train.total_steps=100000 seed=0                 # pixels_drq_s0 (stopped after its 35,000-step checkpoint)
+  python scripts/train.py +recipe=pixels_drq train.total_steps=35000 seed=$s                 # pixels_drq_s$s, s = 1, 2
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 train.total_steps=30000 \
+      eval.criterion=centred_lane_distance_m seed=$s                                      # encoded_n3c30k_s$s
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
@@ -70,11 +73,13 @@ rows:
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1])": [encoded_free_speed_s0]
   "Encoded TD3 (recipe, autoencoder with a lane-pose head)": [encoded_lanehead_s0, encoded_lanehead_s1, encoded_lanehead_s2]
   "Encoded TD3 (recipe, 3-step returns)": [encoded_n3_s0, encoded_n3_s1, encoded_n3_s2]
-  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0]
+  "Encoded TD3 (recipe, 3-step returns, 30,000 steps, best.pt by centred metres)": [encoded_n3c30k_s0, encoded_n3c30k_s1, encoded_n3c30k_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0, pixels_drq_s1, pixels_drq_s2]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
-  rows: ["State TD3 (recipe, control)", "Encoded TD3 (recipe), lane reward", "Raw CNN TD3 (recipe), lane reward"]
+  rows: ["State TD3 (recipe, control)", "Encoded TD3 (recipe), lane reward", "Raw CNN TD3 (recipe), lane reward",
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)"]
 appearance:
   notes: |
     Issue 14's held-out test. The encoded recipe trained as above (clean frames, the plain
@@ -102,7 +107,7 @@ appearance:
     "Encoded TD3 (recipe), trained clean": [encoded_s0, encoded_s1, encoded_s2]
     "Encoded TD3 (recipe), trained with randomisation": [encoded_rand_s0, encoded_rand_s1, encoded_rand_s2]
     "Raw CNN TD3 (recipe), trained clean": [pixels_s0]
-    "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), trained clean": [pixels_drq_s0]
+    "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), trained clean": [pixels_drq_s0, pixels_drq_s1, pixels_drq_s2]
 ablations:
   threshold: 0.9
   notes: |
@@ -154,13 +159,15 @@ conclusions: |
   agents lap in every episode of all 3 seeds; the plain raw-CNN recipe (one seed, about 40
   minutes against about 13 for an encoded run) laps in 40 % of its episodes. But the raw CNN
   is not far behind once its critic cannot overfit pixels: with DrQ random shifts of every
-  frame in every update and 3-step returns (`+recipe=pixels_drq`, one seed) it drives both
-  laps of every 1000-step episode without a termination from 20,000 steps on, and its best
-  checkpoint (30,000 steps, about 80 minutes of this CPU) laps in 20 of 20 seeded episodes
-  with 3.2 cm mean |lateral| and 0.57 rad/s |omega|: the encoded agents' numbers. So the
-  paper's reason to pretrain holds here as a matter of cost (an encoded agent drives after
-  5,000-10,000 steps and 6-15 minutes; the pixel agent after 20,000 and about an hour), not of
-  what the agent can finally do. One pixel seed per configuration: the interval is unknown.
+  frame in every update and 3-step returns (`+recipe=pixels_drq`, 3 seeds, 35,000 steps) it
+  laps in every training-time evaluation from 10,000 (one seed) or 20,000 steps (two seeds)
+  on, and its best checkpoints (30,000-35,000 steps, about 95-110 minutes of a shared core)
+  lap in 20 of 20 seeded episodes in 3 of 3 seeds, with 2.7-4.5 cm mean |lateral| and 0.56
+  rad/s |omega|: the encoded agents' numbers. So the paper's reason to pretrain holds here as
+  a matter of cost (an encoded agent drives after 5,000-10,000 steps and 6-15 minutes; the
+  pixel agent after 10,000-20,000 and 40-60 minutes), not of what the agent can finally do.
+  The DrQ agents also carry over to the other maps better than the plain pixel one (the
+  generalisation tables).
 
   **Does the tile penalty help?** No: it makes the agent leave the lane, in 3 of 3 encoded
   seeds and in the pixel seed. With delta 0.2 and R 500, entering a new tile is worth +100
@@ -175,8 +182,11 @@ conclusions: |
   60-80 % of them. `zigzag` is an open road that ends: the PD expert and the state agents
   drive to its end and off (about 3 m from the seeded starts); two of the three encoded
   agents instead turn around in the lane at the dead end and drive back, which the lap
-  counter scores as laps. The raw-CNN agent (one seed, 40 % laps at home) does not carry
-  over to `loop` (0.6 m) and laps 40 % of `town`.
+  counter scores as laps. The plain raw-CNN agent (one seed, 40 % laps at home) does not
+  carry over to `loop` (0.6 m) and laps 40 % of `town`. The DrQ raw-CNN agents carry over
+  best of all rows: `loop` 100 % and `town` 80 % in 3 of 3 seeds with no episode ending off
+  the road, and on `zigzag` they turn around at the dead end (21.7 m per episode, |omega|
+  2.1 rad/s), as two encoded agents do.
 
   **Levers (the ablation table, state recipe, 3 seeds, 6,000 steps).** Two of the recipe's
   choices carry it: the terminal penalty added (-10) instead of -1000 replacing the step
@@ -194,14 +204,20 @@ conclusions: |
   head (weight 0.1) makes the embedding more linear in the lane pose (a ridge probe reads
   lane distance at R^2 0.93 and heading at 0.84, against 0.86 and 0.76 for the plain
   autoencoder) and its agents lap in 3 of 3 seeds, but their |lateral| is not lower (2.5-7.2
-  cm). LayerNorm on the embedding was built (`algo.layer_norm`) and not run on the encoded
-  recipe.
+  cm). Training the 3-step recipe twice as long (30,000 steps) with best.pt chosen by
+  centred metres (`eval.criterion=centred_lane_distance_m`: each lane metre weighted by
+  1 - |lateral| / 10 cm) does not lower |lateral| either: the chosen checkpoints drive
+  1.7, 3.4 and 5.4 cm from the centre, and two of them end 10-15 % of the 20 protocol
+  episodes off the road (laps 90/100/85 %). Five training-time episodes are too few to rank
+  checkpoints that all lap by how centred they drive; the seed sets the offset (seed 0 held
+  1.6-2.2 cm from 10,000 steps on, seeds 1 and 2 3.0-4.8 cm throughout). LayerNorm on the
+  embedding was built (`algo.layer_norm`) and not run on the encoded recipe.
 
   **Domain randomisation (the appearance section).** Trained on clean frames, the encoded
   agents lap 10-40 % of the held-out appearance episodes (100 % clean). Trained with
   randomisation (training ranges, a randomised autoencoder whose probe reads lane distance
   at R^2 0.66 only) for the same 15,000 steps they do worse there, 0-20 %, and lap 80-100 %
-  of clean episodes; the DrQ raw-CNN agent, trained clean, laps 30 % of them. At this
+  of clean episodes; the DrQ raw-CNN agents, trained clean, lap 30/30/0 % of them. At this
   budget randomisation over these ranges does not buy robustness
   to the held-out set (its camera pose and field of view lie outside training; the
   randomised encoder loses lane information); a longer run or a lane-pose head on the
@@ -210,16 +226,25 @@ conclusions: |
   **Targets of the learning issue.** State TD3: met (100 % of 20 episodes, 3 of 3 seeds,
   about 3 minutes to the best checkpoint). Encoded TD3: laps met (100 %, 3 of 3) and |omega|
   <= 1 rad/s met; mean |lateral| <= 2 cm not met (best configuration, 3-step returns: 2.2-3.6
-  cm; the state control has 1.8 cm); the 30-minute budget met. Raw CNN, >= 80 % laps within
-  3 hours: met by `+recipe=pixels_drq` (100 % at 30,000 steps, about 80 minutes; one seed);
-  not by the plain pixel recipe (40 %). The paper's 300,000 encoded steps in 60 minutes: not
-  met; at 15,000 steps per 7-13 minutes here they would take 2.5-4 hours. Overlapped
-  collection, whole-loop env steps/s against the sequential loop on a quiet machine: 1.41x
-  encoded, 1.23x pixels, 1.01x state, short of 1.6x (docs/benchmarks/train.json).
+  cm; one 30,000-step seed held 1.6-2.2 cm, the other two 3-5 cm; the state control has 1.8
+  cm); the 30-minute budget met (frame collection 2 min, pretraining 10.5 min, a 15,000-step
+  run 7-13 min). Raw CNN, >= 80 % laps within 3 hours: met by `+recipe=pixels_drq` in 3 of 3
+  seeds (100 % of the 20 episodes each; best checkpoints at 30,000-35,000 steps, 80-115
+  minutes of a shared core); not by the plain pixel recipe (40 %). The paper's 300,000
+  encoded steps in 60 minutes: met for the training loop on a quiet machine: the paper's DDPG
+  preset on embeddings runs 149 env steps/s overlapped (`train.overlap=true`), 300,000 steps
+  in 34 minutes (57 sequential), evaluation excluded (scripts/benchmark.py train,
+  docs/benchmarks/train.json); its own evaluation cadence (5 episodes every 1,000 steps) adds
+  2.5 evaluation steps per training step, so a run with it takes hours. Overlapped collection
+  against the sequential loop, same run, quiet machine: 1.70x for the paper's encoded DDPG,
+  1.39x for the encoded TD3 recipe, 1.04x state, 0.93x pixels. The benchmark splits each
+  sequential loop into env stepping and updates: overlap can at best give 1.72x encoded, 1.15x
+  state (the updates take 6.5 of its 8.1 s) and 1.04x pixels (updates 47 of 51 s) on two
+  cores, so 1.6x is reachable only where the env and the learner take about equal time.
 
-  **Not done, and why.** More pixel seeds (each DrQ run is about 1.5 hours of a core here);
-  the LayerNorm and frame-stack levers on the encoded and pixel recipes (built and tested,
-  not trained); the expert warm-up, n-step and DrQ levers at 3 seeds on pixels.
+  **Not done, and why.** The DrQ recipe with the tile penalty (each pixel run is 1.5-2 hours of
+  a core here); the LayerNorm and frame-stack levers on the encoded and pixel recipes (built
+  and tested, not trained); the expert warm-up, n-step and DrQ levers one at a time on pixels.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
