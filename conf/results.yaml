@@ -37,6 +37,7 @@ notes: |
   python scripts/train.py +recipe=pixels_drq train.total_steps=35000 seed=$s                 # pixels_drq_s$s, s = 1, 2
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 train.total_steps=30000 \
       eval.criterion=centred_lane_distance_m seed=$s                                      # encoded_n3c30k_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 algo.layer_norm=true seed=$s  # encoded_n3ln_s$s
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
@@ -74,6 +75,7 @@ rows:
   "Encoded TD3 (recipe, autoencoder with a lane-pose head)": [encoded_lanehead_s0, encoded_lanehead_s1, encoded_lanehead_s2]
   "Encoded TD3 (recipe, 3-step returns)": [encoded_n3_s0, encoded_n3_s1, encoded_n3_s2]
   "Encoded TD3 (recipe, 3-step returns, 30,000 steps, best.pt by centred metres)": [encoded_n3c30k_s0, encoded_n3c30k_s1, encoded_n3c30k_s2]
+  "Encoded TD3 (recipe, 3-step returns, LayerNorm + tanh on the embedding)": [encoded_n3ln_s0, encoded_n3ln_s1, encoded_n3ln_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0, pixels_drq_s1, pixels_drq_s2]
 generalisation:
   maps: [zigzag, loop, town]
@@ -210,8 +212,11 @@ conclusions: |
   1.7, 3.4 and 5.4 cm from the centre, and two of them end 10-15 % of the 20 protocol
   episodes off the road (laps 90/100/85 %). Five training-time episodes are too few to rank
   checkpoints that all lap by how centred they drive; the seed sets the offset (seed 0 held
-  1.6-2.2 cm from 10,000 steps on, seeds 1 and 2 3.0-4.8 cm throughout). LayerNorm on the
-  embedding was built (`algo.layer_norm`) and not run on the encoded recipe.
+  1.6-2.2 cm from 10,000 steps on, seeds 1 and 2 3.0-4.8 cm throughout). LayerNorm + tanh on
+  the embedding before the MLPs (`algo.layer_norm=true`, DrQ-v2's trunk; 3-step returns, 15,000
+  steps, 3 seeds) does not help either: laps 95/80/100 %, |lateral| 3.3/6.4/2.6 cm, against
+  100 % x 3 and 2.2-3.6 cm without it. Each of these 15,000-step runs took about 6 minutes
+  (the flushed denormals; the earlier encoded runs took 7-13).
 
   **Domain randomisation (the appearance section).** Trained on clean frames, the encoded
   agents lap 10-40 % of the held-out appearance episodes (100 % clean). Trained with
@@ -243,8 +248,8 @@ conclusions: |
   cores, so 1.6x is reachable only where the env and the learner take about equal time.
 
   **Not done, and why.** The DrQ recipe with the tile penalty (each pixel run is 1.5-2 hours of
-  a core here); the LayerNorm and frame-stack levers on the encoded and pixel recipes (built
-  and tested, not trained); the expert warm-up, n-step and DrQ levers one at a time on pixels.
+  a core here); the frame-stack lever and LayerNorm on pixels (built and tested, not
+  trained); the expert warm-up, n-step and DrQ levers one at a time on pixels.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
