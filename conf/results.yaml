@@ -38,6 +38,7 @@ notes: |
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 train.total_steps=30000 \
       eval.criterion=centred_lane_distance_m seed=$s                                      # encoded_n3c30k_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 algo.layer_norm=true seed=$s  # encoded_n3ln_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=6 seed=$s  # encoded_n3b6_s$s
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
@@ -76,6 +77,7 @@ rows:
   "Encoded TD3 (recipe, 3-step returns)": [encoded_n3_s0, encoded_n3_s1, encoded_n3_s2]
   "Encoded TD3 (recipe, 3-step returns, 30,000 steps, best.pt by centred metres)": [encoded_n3c30k_s0, encoded_n3c30k_s1, encoded_n3c30k_s2]
   "Encoded TD3 (recipe, 3-step returns, LayerNorm + tanh on the embedding)": [encoded_n3ln_s0, encoded_n3ln_s1, encoded_n3ln_s2]
+  "Encoded TD3 (recipe, 3-step returns, lane-distance weight beta 6)": [encoded_n3b6_s0, encoded_n3b6_s1, encoded_n3b6_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0, pixels_drq_s1, pixels_drq_s2]
 generalisation:
   maps: [zigzag, loop, town]
@@ -216,7 +218,10 @@ conclusions: |
   the embedding before the MLPs (`algo.layer_norm=true`, DrQ-v2's trunk; 3-step returns, 15,000
   steps, 3 seeds) does not help either: laps 95/80/100 %, |lateral| 3.3/6.4/2.6 cm, against
   100 % x 3 and 2.2-3.6 cm without it. Each of these 15,000-step runs took about 6 minutes
-  (the flushed denormals; the earlier encoded runs took 7-13).
+  (the flushed denormals; the earlier encoded runs took 7-13). Doubling the lane-distance
+  weight (beta 6, 3-step returns) keeps 100 % laps in 3 of 3 seeds and lowers |lateral| a
+  little, to 2.5/3.1/2.2 cm (beta 3: 2.2-3.6), about 4 minutes per run: closer to 2 cm, not
+  under it.
 
   **Domain randomisation (the appearance section).** Trained on clean frames, the encoded
   agents lap 10-40 % of the held-out appearance episodes (100 % clean). Trained with
@@ -230,9 +235,9 @@ conclusions: |
 
   **Targets of the learning issue.** State TD3: met (100 % of 20 episodes, 3 of 3 seeds,
   about 3 minutes to the best checkpoint). Encoded TD3: laps met (100 %, 3 of 3) and |omega|
-  <= 1 rad/s met; mean |lateral| <= 2 cm not met (best configuration, 3-step returns: 2.2-3.6
-  cm; one 30,000-step seed held 1.6-2.2 cm, the other two 3-5 cm; the state control has 1.8
-  cm); the 30-minute budget met (frame collection 2 min, pretraining 10.5 min, a 15,000-step
+  <= 1 rad/s met; mean |lateral| <= 2 cm not met (best configuration, 3-step returns with
+  beta 6: 2.2-3.1 cm; one 30,000-step seed held 1.6-2.2 cm, the other two 3-5 cm; the state
+  control has 1.8 cm); the 30-minute budget met (frame collection 2 min, pretraining 10.5 min, a 15,000-step
   run 7-13 min). Raw CNN, >= 80 % laps within 3 hours: met by `+recipe=pixels_drq` in 3 of 3
   seeds (100 % of the 20 episodes each; best checkpoints at 30,000-35,000 steps, 80-115
   minutes of a shared core); not by the plain pixel recipe (40 %). The paper's 300,000
