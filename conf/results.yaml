@@ -25,6 +25,8 @@ notes: |
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty seed=$s  # encoded_tile_s$s
   python scripts/train.py +experiment=paper_ddpg_encoded algo=td3_modified obs.checkpoint=AE_RUN/checkpoints/best.pt \
       train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_s$s
+  python scripts/train.py +experiment=paper_ddpg_encoded algo=td3_modified reward=tile_penalty obs.checkpoint=AE_RUN/checkpoints/best.pt \
+      train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_tile_s$s
   python scripts/train.py +recipe=pixels seed=$s                                         # pixels_s$s
   python scripts/train.py +recipe=pixels reward=driving_tile_penalty seed=$s             # pixels_tile_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt env.kwargs.wheel_low=0.0 env.kwargs.wheel_high=1.0 seed=0  # encoded_free_speed_s0
@@ -35,6 +37,7 @@ notes: |
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 seed=$s      # encoded_n3_s$s
   python scripts/train.py +recipe=pixels_drq train.total_steps=100000 seed=0                 # pixels_drq_s0 (stopped after its 35,000-step checkpoint)
   python scripts/train.py +recipe=pixels_drq train.total_steps=35000 seed=$s                 # pixels_drq_s$s, s = 1, 2
+  python scripts/train.py +recipe=pixels_drq reward=driving_tile_penalty train.total_steps=35000 seed=$s  # pixels_drq_tile_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 train.total_steps=30000 \
       eval.criterion=centred_lane_distance_m seed=$s                                      # encoded_n3c30k_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 algo.layer_norm=true seed=$s  # encoded_n3ln_s$s
@@ -79,6 +82,24 @@ rows:
   "Encoded TD3 (recipe, 3-step returns, LayerNorm + tanh on the embedding)": [encoded_n3ln_s0, encoded_n3ln_s1, encoded_n3ln_s2]
   "Encoded TD3 (recipe, 3-step returns, lane-distance weight beta 6)": [encoded_n3b6_s0, encoded_n3b6_s1, encoded_n3b6_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0, pixels_drq_s1, pixels_drq_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), tile penalty": [pixels_drq_tile_s0, pixels_drq_tile_s1, pixels_drq_tile_s2]
+  "Encoded TD3 (paper settings), tile penalty": [paper_encoded_tile_s0, paper_encoded_tile_s1, paper_encoded_tile_s2]
+  "Raw CNN TD3 (paper settings), lane reward": [paper_pixels_s0, paper_pixels_s1, paper_pixels_s2]
+  "Raw CNN TD3 (paper settings), tile penalty": [paper_pixels_tile_s0, paper_pixels_tile_s1, paper_pixels_tile_s2]
+grid:  # the paper's two questions: input x (reward, settings); cells name rows above
+  "Raw CNN (+recipe=pixels_drq)":
+    "lane reward, recipe": "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)"
+    "tile penalty, recipe": "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), tile penalty"
+    "lane reward, paper settings": "Raw CNN TD3 (paper settings), lane reward"
+    "tile penalty, paper settings": "Raw CNN TD3 (paper settings), tile penalty"
+  "Raw CNN (+recipe=pixels, no DrQ)":
+    "lane reward, recipe": "Raw CNN TD3 (recipe), lane reward"
+    "tile penalty, recipe": "Raw CNN TD3 (recipe), tile penalty"
+  "Encoded (+recipe=encoded)":
+    "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
+    "tile penalty, recipe": "Encoded TD3 (recipe), tile penalty"
+    "lane reward, paper settings": "Encoded TD3 (paper settings), lane reward"
+    "tile penalty, paper settings": "Encoded TD3 (paper settings), tile penalty"
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5

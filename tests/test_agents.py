@@ -223,6 +223,14 @@ def test_denormal_adam_benchmark_restores_the_flush_mode():
         assert flushes_denormals() is mode  # the mode is back as it was
 
 
+def test_random_shift_benchmark_times_both_ways():
+    from driving.analysis.bench_agent import measure_random_shift
+
+    row = measure_random_shift(batch_size=4, repeats=2)
+    assert row["gather"]["ms"] > 0 and row["crop"]["ms"] > 0 and row["gather_over_crop"] > 0
+    assert "loadavg_before" in row["crop"]
+
+
 def test_vector_hidden_widths_are_config():
     from driving.agents.td3 import TD3Agent
 
@@ -250,6 +258,17 @@ def test_random_shift_moves_each_image_by_its_own_offset_and_replicates_edges():
         offsets.add((dy, dx))
     assert len(offsets) > 10  # per-image offsets, not one for the batch
     assert torch.equal(random_shift(grid, 0), grid)
+
+
+@pytest.mark.parametrize("pad", [0, 1, 4])
+def test_random_shift_crops_and_gathers_the_same_pixels_from_the_same_draws(pad):
+    from driving.agents.ddpg import random_shift
+
+    images = torch.randint(0, 256, (16, 20, 30, 3), dtype=torch.uint8)
+    crop = random_shift(images, pad, torch.Generator().manual_seed(5), gather=False)
+    gathered = random_shift(images, pad, torch.Generator().manual_seed(5), gather=True)
+    assert torch.equal(crop, gathered) and crop.is_contiguous()
+    assert torch.equal(random_shift(images, pad, torch.Generator().manual_seed(5)), crop)  # CPU: crop
 
 
 def test_augmented_pixel_update_runs_and_vectors_refuse_it():

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
-from driving.analysis.results import ablation_table, first_step, interval, table, write_report
+from driving.analysis.results import ablation_table, first_step, grid_table, interval, table, write_report
 from driving.training.workspace import Workspace
 
 os.environ["WANDB_MODE"] = "disabled"
@@ -75,3 +75,26 @@ def test_first_step_and_the_ablation_table_read_the_curve(tmp_path):
 
     assert "\\|lateral\\| m" in text
     assert len({len(re.findall(r"(?<!\\)\|", line)) for line in text.splitlines()}) == 1
+
+
+def test_the_grid_reads_each_cell_from_its_row_and_names_the_missing_ones():
+    def run(success, metres, steps=15000):
+        return {"train_steps": steps, "summary": {"success": success, "lane_distance_m": metres}}
+
+    results = {"enc lane": [run(1.0, 28.0), run(0.9, 27.0), run(0.8, 26.0)], "px lane": [run(0.4, 11.7)]}
+    grid = {"encoded": {"lane": "enc lane", "tile": "enc tile"}, "raw CNN": {"lane": "px lane", "tile": None}}
+    text = grid_table(grid, results, {"enc tile": ["a_s0", "a_s1", "a_s2"]})
+    lines = text.splitlines()
+    assert lines[0] == "| input | lane | tile |"
+    assert lines[2].startswith("| encoded | laps 90% ± 25 (100%/90%/80%), 27.0 ± 2.5 m; 3 seeds, 15000 steps |")
+    assert lines[2].endswith("| not run (3 seeds planned) |")
+    assert lines[3] == "| raw CNN | laps 40%, 11.7 m; 1 seed, 15000 steps | not planned |"
+
+
+def test_a_grid_naming_an_unknown_row_is_an_error(tmp_path):
+    run = tmp_path / "runs" / "r_s0"
+    (run / "checkpoints").mkdir(parents=True)
+    with pytest.raises(ValueError, match="typo row"):
+        write_report(tmp_path / "runs", tmp_path / "out", {"row": ["missing"], "r": ["r_s0"]},
+                     {"episodes": 1, "seed": 0, "max_episode_steps": 5}, [], [], False, "t", "",
+                     grid={"encoded": {"lane": "typo row"}})

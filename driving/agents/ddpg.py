@@ -43,14 +43,35 @@ def _float_state(modules: Iterable[nn.Module]) -> tuple[list[torch.Tensor], list
     return floats, ints
 
 
-def random_shift(images: torch.Tensor, pad: int, generator: torch.Generator | None = None) -> torch.Tensor:
+def random_shift(images: torch.Tensor, pad: int, generator: torch.Generator | None = None,
+                 gather: bool | None = None) -> torch.Tensor:
     """DrQ's augmentation: each image [N, H, W, C] shifted by its own random integer offset
     in [-pad, pad] per axis, edges replicated (the same as padding by `pad` with the border
-    pixels and taking a random H x W crop). Works on uint8 by indexing (no float copy)."""
+    pixels and taking a random H x W crop). Works on uint8 (no float copy).
+
+    Two ways to the same pixels from the same draws: on a GPU (gather=None there) one
+    advanced-indexing gather, no host sync; on the CPU the batch padded once and each
+    image's crop copied (the offsets come to the host), 3-7x faster here than the gather
+    (2.6-6.5 against 19 ms for 64 frames of 120 x 160 at load 3; scripts/benchmark.py agent).
+    """
     n, h, w = images.shape[:3]
     dev = images.device
     dy = torch.randint(-pad, pad + 1, (n, 1), device=dev, generator=generator)
     dx = torch.randint(-pad, pad + 1, (n, 1), device=dev, generator=generator)
+    if gather is None:
+        gather = dev.type != "cpu"
+    if not gather:
+        if pad == 0:
+            return images.clone()
+        rows = torch.cat([images[:, :1].expand(-1, pad, -1, -1), images,
+                          images[:, -1:].expand(-1, pad, -1, -1)], dim=1)
+        padded = torch.cat([rows[:, :, :1].expand(-1, -1, pad, -1), rows,
+                            rows[:, :, -1:].expand(-1, -1, pad, -1)], dim=2)
+        out = torch.empty_like(images)
+        for i, (y, x) in enumerate(zip((dy[:, 0] + pad).tolist(), (dx[:, 0] + pad).tolist(),
+                                       strict=True)):
+            out[i] = padded[i, y:y + h, x:x + w]
+        return out
     rows = (torch.arange(h, device=dev) + dy).clamp_(0, h - 1)  # [N, H]
     cols = (torch.arange(w, device=dev) + dx).clamp_(0, w - 1)  # [N, W]
     batch = torch.arange(n, device=dev)[:, None, None]

@@ -97,7 +97,12 @@ class PaperCNN(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         # A permuted NHWC tensor already has the channels_last layout: keep it so,
         # or make it plain NCHW.
-        x = obs.permute(0, 3, 1, 2).float().div_(255.0)
+        # Under bf16 autocast the first convolution would cast a float copy to bf16: make
+        # the bf16 copy directly (the same values: 0-255 are exact in bf16, and x / 255 is
+        # rounded once either way), one 4-byte intermediate fewer per pixel.
+        dev = obs.device.type
+        low = torch.is_autocast_enabled(dev) and torch.get_autocast_dtype(dev) == torch.bfloat16
+        x = obs.permute(0, 3, 1, 2).to(torch.bfloat16 if low else torch.float32).div_(255.0)
         if not self.channels_last:
             x = x.contiguous()
         return self.convs(x)

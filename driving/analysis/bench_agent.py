@@ -115,6 +115,28 @@ def measure_denormal_adam(steps: int = 200, fraction: float = 0.4) -> dict[str, 
     return rates
 
 
+def measure_random_shift(batch_size: int = 64, pad: int = 4, repeats: int = 30) -> dict[str, Any]:
+    """DrQ's random shift of a batch of uint8 camera frames, both ways in one run: the
+    advanced-indexing gather (the GPU's way) and the CPU's pad-and-crop; same pixels."""
+    from driving.agents.ddpg import random_shift
+
+    frames = torch.randint(0, 256, (batch_size, *PIXEL_SHAPE), dtype=torch.uint8,
+                           generator=torch.Generator().manual_seed(0))
+    rates: dict[str, Any] = {"batch_size": batch_size, "pad": pad}
+    for name, gather in (("gather", True), ("crop", False), ("gather_again", True)):
+        gen = torch.Generator().manual_seed(1)
+        random_shift(frames, pad, gen, gather=gather)
+        load_before = loadavg()
+        start = time.perf_counter()
+        for _ in range(repeats):
+            random_shift(frames, pad, gen, gather=gather)
+        rates[name] = {"ms": round((time.perf_counter() - start) / repeats * 1e3, 3),
+                       "loadavg_before": load_before, "loadavg_after": loadavg()}
+    gather_ms = min(rates["gather"]["ms"], rates["gather_again"]["ms"])
+    rates["gather_over_crop"] = round(gather_ms / rates["crop"]["ms"], 3)
+    return rates
+
+
 def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
         vector_batches: tuple[int, ...] = (64, 256)) -> dict[str, Any]:
@@ -140,6 +162,8 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
 
     denormal_adam = measure_denormal_adam()
     print(json.dumps({"denormal_adam": denormal_adam}), flush=True)
+    shift = measure_random_shift()
+    print(json.dumps({"random_shift": shift}), flush=True)
 
     def rate(rows: list[dict], **match: Any) -> float:
         return next(r["updates_per_s"] for r in rows
@@ -161,6 +185,7 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         "vector": vectors,
         "ratios": ratios,
         "denormal_adam": denormal_adam,
+        "random_shift": shift,
         "targets": {
             "shared_bf16_cl_over_separate_fp32_at_least": 3.0,
             "vector_batch256_updates_per_s_at_least": 150.0,

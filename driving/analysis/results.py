@@ -139,6 +139,35 @@ ABLATION_COLUMNS = (("success", "laps", "{:.0%}"), ("clean_lane_distance_m", "cl
                     ("mean_abs_omega", "|omega| rad/s", "{:.2f}"), ("terminated", "terminated", "{:.0%}"))
 
 
+def grid_table(grid: dict[str, dict[str, str | None]], results: dict[str, list[dict]],
+               planned: dict[str, list[str]] | None = None) -> str:
+    """The comparison at a glance: one line per input, one column per (reward, settings).
+
+    grid: {input: {column: row name of conf/results.yaml's rows, or null}}. Each cell reads
+    that row's evaluations: laps (each seed's) and lane metres; a row with no runs says
+    "not run" (with how many seeds it plans, from `planned`), null says "not planned".
+    """
+    columns = list(dict.fromkeys(c for cells in grid.values() for c in cells))
+    lines = md_head(["input", *columns])
+    for name, cells in grid.items():
+        out = []
+        for column in columns:
+            row = cells.get(column)
+            runs = results.get(row) if row else None
+            if not row:
+                out.append("not planned")
+            elif not runs:
+                out.append(f"not run ({len((planned or {}).get(row, []))} seeds planned)")
+            else:
+                laps = _cell([r["summary"]["success"] for r in runs], "{:.0%}")
+                metres = _cell([r["summary"]["lane_distance_m"] for r in runs], "{:.1f}")
+                steps = "/".join(sorted({str(r.get("train_steps", "-")) for r in runs}))
+                out.append(f"laps {laps}{_per_seed([r['summary'] for r in runs])}, {metres} m; "
+                           f"{len(runs)} seed{'s' if len(runs) > 1 else ''}, {steps} steps")
+        lines.append(md_row([name, *out]))
+    return "\n".join(lines)
+
+
 def first_step(evals: list[dict], key: str, threshold: float) -> int | None:
     """The first training-time evaluation step at which `key` reached `threshold`."""
     return next((int(e["step"]) for e in evals if e.get(key, -math.inf) >= threshold), None)
@@ -221,13 +250,18 @@ def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: d
 def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], protocol: dict,
                  maps: list[str], generalise: list[str], gifs: bool, title: str, notes: str,
                  generalise_episodes: int | None = None, conclusions: str = "",
-                 appearance: dict | None = None, ablations: dict | None = None) -> Path:
+                 appearance: dict | None = None, ablations: dict | None = None,
+                 grid: dict | None = None) -> Path:
     """Evaluate every row's runs, then write out/README.md, curves.png and GIFs.
 
     appearance: {rows: {name: [runs]}, conditions: {name: env kwargs}, episodes, notes}:
     those runs evaluated under each condition (e.g. the held-out appearance set).
     ablations: {cells: {name: [runs]}, notes, threshold}: the lever table (ablation_table).
+    grid: {input: {column: row name}}: the comparison at a glance (grid_table), above the table.
     """
+    unknown = sorted({r for cells in (grid or {}).values() for r in cells.values() if r} - set(rows_cfg))
+    if unknown:  # before anything is evaluated
+        raise ValueError(f"conf/results.yaml: grid names rows that its rows lack: {unknown}")
     out.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[Path]] = {}
     for name, folders in rows_cfg.items():
@@ -245,6 +279,10 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
              "steps each. Cells: mean ± 95 % interval across seeds (Student t; with three seeds it is "
              "wide, and a rate's interval can pass 0 % or 100 %), each seed's lap rate in brackets.",
              table(results), "![learning curves](curves.png)"]
+    if grid:
+        parts[2:2] = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
+                      "interval, each seed in brackets) and lane metres per 1000-step episode, "
+                      "from the table below.", grid_table(grid, results, rows_cfg)]
     if maps and generalise:
         away = {**protocol, "episodes": int(generalise_episodes or protocol["episodes"])}
         parts.append(f"## Generalisation: the same agents, unchanged, on other maps\n\n"

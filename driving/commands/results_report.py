@@ -27,5 +27,6 @@ def main(cfg: DictConfig) -> None:
                         list(cfg.generalisation.maps), list(cfg.generalisation.rows),
                         bool(cfg.gifs), str(cfg.title), str(cfg.notes),
                         cfg.generalisation.get("episodes"), str(cfg.get("conclusions") or ""),
-                        _plain(cfg.get("appearance")), _plain(cfg.get("ablations")))
+                        _plain(cfg.get("appearance")), _plain(cfg.get("ablations")),
+                        _plain(cfg.get("grid")))
     log.info("wrote %s", path)
