@@ -42,6 +42,18 @@ notes: |
       eval.criterion=centred_lane_distance_m seed=$s                                      # encoded_n3c30k_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 algo.layer_norm=true seed=$s  # encoded_n3ln_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=6 seed=$s  # encoded_n3b6_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty \
+      reward.off_road_value=-1000 reward.collision_value=-1000 seed=$s                    # encoded_tile_t1000_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=10 seed=$s  # encoded_n3b10_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_LANE/checkpoints/best.pt replay.n_step=3 reward.beta=6 seed=$s  # encoded_lhn3b6_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=15 seed=$s  # encoded_n3b15_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=10 \
+      algo.exploration_noise=0.3 train.exploration.final=0.05 train.exploration.decay_steps=15000 seed=$s  # encoded_n3b10dec_s$s
+  # the paper's settings from raw pixels (15,000 steps, as paper_encoded)
+  python scripts/train.py +experiment=paper_td3_modified train.total_steps=15000 eval.every=5000 eval.seed=1000000 \
+      checkpoint.every=5000 eval.video=false seed=$s                                      # paper_pixels_s$s
+  python scripts/train.py +experiment=paper_td3_tile_penalty train.total_steps=15000 eval.every=5000 eval.seed=1000000 \
+      checkpoint.every=5000 eval.video=false seed=$s                                      # paper_pixels_tile_s$s
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
@@ -82,6 +94,11 @@ rows:
   "Encoded TD3 (recipe, 3-step returns, LayerNorm + tanh on the embedding)": [encoded_n3ln_s0, encoded_n3ln_s1, encoded_n3ln_s2]
   "Encoded TD3 (recipe, 3-step returns, lane-distance weight beta 6)": [encoded_n3b6_s0, encoded_n3b6_s1, encoded_n3b6_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)": [pixels_drq_s0, pixels_drq_s1, pixels_drq_s2]
+  "Encoded TD3 (recipe), tile penalty, terminal -1000 added": [encoded_tile_t1000_s0, encoded_tile_t1000_s1, encoded_tile_t1000_s2]
+  "Encoded TD3 (recipe, 3-step returns, beta 10)": [encoded_n3b10_s0, encoded_n3b10_s1, encoded_n3b10_s2]
+  "Encoded TD3 (recipe, 3-step returns, beta 6, lane-pose autoencoder)": [encoded_lhn3b6_s0, encoded_lhn3b6_s1, encoded_lhn3b6_s2]
+  "Encoded TD3 (recipe, 3-step returns, beta 15)": [encoded_n3b15_s0, encoded_n3b15_s1, encoded_n3b15_s2]
+  "Encoded TD3 (recipe, 3-step returns, beta 10, exploration 0.3 -> 0.05)": [encoded_n3b10dec_s0, encoded_n3b10dec_s1, encoded_n3b10dec_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), tile penalty": [pixels_drq_tile_s0, pixels_drq_tile_s1, pixels_drq_tile_s2]
   "Encoded TD3 (paper settings), tile penalty": [paper_encoded_tile_s0, paper_encoded_tile_s1, paper_encoded_tile_s2]
   "Raw CNN TD3 (paper settings), lane reward": [paper_pixels_s0, paper_pixels_s1, paper_pixels_s2]

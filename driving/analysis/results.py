@@ -299,9 +299,13 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
                   ablation_table(runs_root, ablations["cells"], float(ablations.get("threshold", 0.9)))]
     if gifs:
         parts.append("## The median seed of each row")
+        slugs: set[str] = set()
         for name, runs in rows.items():
-            slug = "".join(c if c.isalnum() else "_" for c in name.lower()).strip("_")
-            gif = median_gif(runs, results[name], out / f"{slug[:60]}.gif", protocol)
+            slug = "".join(c if c.isalnum() else "_" for c in name.lower()).strip("_")[:60]
+            while slug in slugs:  # two long names that agree in their first 60 characters
+                slug += "_"
+            slugs.add(slug)
+            gif = median_gif(runs, results[name], out / f"{slug}.gif", protocol)
             parts.append(f"**{name}**\n\n![{name}]({gif.name})")
     parts.append(conclusions.strip())
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
