@@ -57,6 +57,13 @@ notes: |
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
+  The encoded recipe changed in this report's last session: `+recipe=encoded` now has 3-step
+  returns and beta 15 (the rows beta 15 and beta 10 say why). Every encoded row above ran the
+  earlier recipe (n_step 1, beta 3): add `replay.n_step=1 reward.beta=3` to its command to
+  reproduce it; the levers written in a command come on top of that. pixels_drq_tile_s0 ran
+  its first 5,000 steps at b423fa3 and was resumed from that checkpoint at 3c6dc6e (the
+  faster DrQ shift; the same update, bit for bit).
+
   The recipe (`conf/recipe/`): TD3 (twin critics, policy noise 0.2, delay 2), Adam 1e-4 / 1e-3,
   batch 64, Gaussian exploration 0.1, 1,000 random warm-up steps; the `driving` reward
   (alpha 1 on v.d, beta 3 on |l|, gamma 40 on the proximity penalty, a -10 terminal penalty
@@ -211,13 +218,26 @@ conclusions: |
   The DrQ agents also carry over to the other maps better than the plain pixel one (the
   generalisation tables).
 
-  **Does the tile penalty help?** No: it makes the agent leave the lane, in 3 of 3 encoded
-  seeds and in the pixel seed. With delta 0.2 and R 500, entering a new tile is worth +100
-  while every further step on it costs 0.2 per step already spent there, so ending the
-  episode on the next tile beats driving on; the encoded agents drive straight (|omega|
-  about 0 in two seeds) onto the next tile and off the road within 0.9-1.4 m. This is the
-  paper's own finding (section 4.4: "ending the series of trajectories as soon as possible
-  and leaving the lane"), reproduced with the recipe's reward otherwise unchanged.
+  **Does the tile penalty help?** It depends on what ending an episode costs. With the
+  recipe's reward (a -10 terminal penalty added to the step) it makes the agent leave the
+  lane: 3 of 3 encoded seeds, the plain pixel seed and the DrQ pixel seed (35,000 steps;
+  5 % laps, 3.5 m) drive straight onto the next tile and off the road within about 1 m. With
+  delta 0.2 and R 500 a new tile is worth +100 while each step on a tile costs 0.2 per step
+  already spent there, so ending the episode on the next tile beats driving on when the
+  ending costs 10. This is the paper's own finding (section 4.4: "ending the series of
+  trajectories as soon as possible and leaving the lane"). But with the paper's own settings
+  (the -1000 terminal value replacing the step's reward, wheels in [0, 1], beta 10, the
+  modified critic) the same tile penalty makes the encoded agent drive, in 3 of 3 seeds: laps
+  in 20 of 20 episodes each, 24-32 m per episode, where the lane reward alone leaves it
+  creeping (0 %, 1.1 m). Against a -1000 ending, the +100 of a new tile is the one reward
+  large enough to pay for moving. It drives worse than the recipe's agents, though: |omega|
+  0.9-2.6 rad/s (recipe 0.6-0.7), |lateral| 2.2-5.9 cm. The terminal value is the lever, as
+  the recipe's tile reward with a -1000 penalty *added* (nothing else changed; 3 seeds)
+  shows: it stays on the road in 2 of 3 seeds (laps in 20 of 20 episodes), but zigzags
+  across both lanes (|omega| 2.1-3.4 rad/s, |lateral| 10-22 cm); the third seed leaves the
+  road in every episode. So the paper's claim holds where leaving the road is cheap; with
+  its own -1000 ending we do not see it on embeddings (the raw-CNN rows with the paper's
+  settings are below).
 
   **Generalisation (never measured in the paper).** Trained on large_loop only, the state and
   encoded agents lap `loop` in every episode and `town` (3-way and 4-way intersections) in
@@ -259,7 +279,12 @@ conclusions: |
   (the flushed denormals; the earlier encoded runs took 7-13). Doubling the lane-distance
   weight (beta 6, 3-step returns) keeps 100 % laps in 3 of 3 seeds and lowers |lateral| a
   little, to 2.5/3.1/2.2 cm (beta 3: 2.2-3.6), about 4 minutes per run: closer to 2 cm, not
-  under it.
+  under it. Beta 10 (the paper's weight) gives 2.1/2.1/1.5 cm and beta 15 1.8/1.8/1.5 cm, each
+  with laps in 20 of 20 episodes in 3 of 3 seeds and |omega| 0.6-0.7 rad/s: the lane-distance
+  weight is the lever for centring, and the encoded recipe now has beta 15 with 3-step
+  returns. Beta 10 with exploration decaying from 0.3 to 0.05 over the 15,000 steps is as
+  good (1.5/1.6/1.8 cm). The lane-pose autoencoder does not add to beta 6 (2.1/3.2/3.1 cm,
+  one seed 90 % laps).
 
   **Domain randomisation (the appearance section).** Trained on clean frames, the encoded
   agents lap 10-40 % of the held-out appearance episodes (100 % clean). Trained with
@@ -272,11 +297,12 @@ conclusions: |
   randomised encoder are the next things to try.
 
   **Targets of the learning issue.** State TD3: met (100 % of 20 episodes, 3 of 3 seeds,
-  about 3 minutes to the best checkpoint). Encoded TD3: laps met (100 %, 3 of 3) and |omega|
-  <= 1 rad/s met; mean |lateral| <= 2 cm not met (best configuration, 3-step returns with
-  beta 6: 2.2-3.1 cm; one 30,000-step seed held 1.6-2.2 cm, the other two 3-5 cm; the state
-  control has 1.8 cm); the 30-minute budget met (frame collection 2 min, pretraining 10.5 min, a 15,000-step
-  run 7-13 min). Raw CNN, >= 80 % laps within 3 hours: met by `+recipe=pixels_drq` in 3 of 3
+  about 3 minutes to the best checkpoint). Encoded TD3: met by the recipe as it now is
+  (3-step returns, beta 15): laps in 20 of 20 episodes in 3 of 3 seeds, mean |lateral|
+  1.5-1.8 cm, |omega| 0.65-0.70 rad/s, about 4-5 minutes per 15,000-step run after 12.3
+  minutes of frame collection (1.8) and pretraining (10.5); also by 3-step returns with beta
+  10 and exploration decaying 0.3 -> 0.05 (1.5-1.8 cm). Beta 3, 6 and 10 alone did not
+  bring all 3 seeds under 2 cm (2.2-3.6, 2.2-3.1, 1.5-2.1 cm). Raw CNN, >= 80 % laps within 3 hours: met by `+recipe=pixels_drq` in 3 of 3
   seeds (100 % of the 20 episodes each; best checkpoints at 30,000-35,000 steps, 80-115
   minutes of a shared core); not by the plain pixel recipe (40 %). The paper's 300,000
   encoded steps in 60 minutes: met for the training loop on a quiet machine: the paper's DDPG
@@ -290,9 +316,11 @@ conclusions: |
   state (the updates take 6.5 of its 8.1 s) and 1.04x pixels (updates 47 of 51 s) on two
   cores, so 1.6x is reachable only where the env and the learner take about equal time.
 
-  **Not done, and why.** The DrQ recipe with the tile penalty (each pixel run is 1.5-2 hours of
-  a core here); the frame-stack lever and LayerNorm on pixels (built and tested, not
-  trained); the expert warm-up, n-step and DrQ levers one at a time on pixels.
+  **Not done, and why.** The DrQ tile penalty has one seed and the raw-CNN rows with the
+  paper's settings one seed each (each pixel run is 1-2 hours of a core here; the runs of
+  the other seeds resume from their checkpoints); the frame-stack lever and LayerNorm on
+  pixels (built and tested, not trained); the expert warm-up, n-step and DrQ levers one at a
+  time on pixels.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
