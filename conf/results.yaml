@@ -47,6 +47,7 @@ notes: |
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=10 seed=$s  # encoded_n3b10_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_LANE/checkpoints/best.pt replay.n_step=3 reward.beta=6 seed=$s  # encoded_lhn3b6_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=15 seed=$s  # encoded_n3b15_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty seed=$s  # encoded_r2_tile_s$s (the recipe as it now is)
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt replay.n_step=3 reward.beta=10 \
       algo.exploration_noise=0.3 train.exploration.final=0.05 train.exploration.decay_steps=15000 seed=$s  # encoded_n3b10dec_s$s
   # the paper's settings from raw pixels (15,000 steps, as paper_encoded)
@@ -106,11 +107,13 @@ rows:
   "Encoded TD3 (recipe, 3-step returns, beta 6, lane-pose autoencoder)": [encoded_lhn3b6_s0, encoded_lhn3b6_s1, encoded_lhn3b6_s2]
   "Encoded TD3 (recipe, 3-step returns, beta 15)": [encoded_n3b15_s0, encoded_n3b15_s1, encoded_n3b15_s2]
   "Encoded TD3 (recipe, 3-step returns, beta 10, exploration 0.3 -> 0.05)": [encoded_n3b10dec_s0, encoded_n3b10dec_s1, encoded_n3b10dec_s2]
+  "Encoded TD3 (recipe, 3-step returns, beta 15), tile penalty": [encoded_r2_tile_s0, encoded_r2_tile_s1, encoded_r2_tile_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), tile penalty": [pixels_drq_tile_s0, pixels_drq_tile_s1, pixels_drq_tile_s2]
   "Encoded TD3 (paper settings), tile penalty": [paper_encoded_tile_s0, paper_encoded_tile_s1, paper_encoded_tile_s2]
   "Raw CNN TD3 (paper settings), lane reward": [paper_pixels_s0, paper_pixels_s1, paper_pixels_s2]
   "Raw CNN TD3 (paper settings), tile penalty": [paper_pixels_tile_s0, paper_pixels_tile_s1, paper_pixels_tile_s2]
-grid:  # the paper's two questions: input x (reward, settings); cells name rows above
+grid:  # the paper's two questions: input x (reward, settings); cells name rows above.
+  # The paper's settings do not use a recipe: one cell per input.
   "Raw CNN (+recipe=pixels_drq)":
     "lane reward, recipe": "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns)"
     "tile penalty, recipe": "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), tile penalty"
@@ -119,11 +122,14 @@ grid:  # the paper's two questions: input x (reward, settings); cells name rows 
   "Raw CNN (+recipe=pixels, no DrQ)":
     "lane reward, recipe": "Raw CNN TD3 (recipe), lane reward"
     "tile penalty, recipe": "Raw CNN TD3 (recipe), tile penalty"
-  "Encoded (+recipe=encoded)":
-    "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
-    "tile penalty, recipe": "Encoded TD3 (recipe), tile penalty"
+  "Encoded (+recipe=encoded: 3-step returns, beta 15)":
+    "lane reward, recipe": "Encoded TD3 (recipe, 3-step returns, beta 15)"
+    "tile penalty, recipe": "Encoded TD3 (recipe, 3-step returns, beta 15), tile penalty"
     "lane reward, paper settings": "Encoded TD3 (paper settings), lane reward"
     "tile penalty, paper settings": "Encoded TD3 (paper settings), tile penalty"
+  "Encoded (the earlier recipe: 1-step returns, beta 3)":
+    "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
+    "tile penalty, recipe": "Encoded TD3 (recipe), tile penalty"
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5

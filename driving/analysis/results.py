@@ -145,7 +145,7 @@ def grid_table(grid: dict[str, dict[str, str | None]], results: dict[str, list[d
 
     grid: {input: {column: row name of conf/results.yaml's rows, or null}}. Each cell reads
     that row's evaluations: laps (each seed's) and lane metres; a row with no runs says
-    "not run" (with how many seeds it plans, from `planned`), null says "not planned".
+    "not run" (with how many seeds it plans, from `planned`); a cell left out or null is "-".
     """
     columns = list(dict.fromkeys(c for cells in grid.values() for c in cells))
     lines = md_head(["input", *columns])
@@ -155,7 +155,7 @@ def grid_table(grid: dict[str, dict[str, str | None]], results: dict[str, list[d
             row = cells.get(column)
             runs = results.get(row) if row else None
             if not row:
-                out.append("not planned")
+                out.append("-")
             elif not runs:
                 out.append(f"not run ({len((planned or {}).get(row, []))} seeds planned)")
             else:
@@ -281,8 +281,9 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
              table(results), "![learning curves](curves.png)"]
     if grid:
         parts[2:2] = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
-                      "interval, each seed in brackets) and lane metres per 1000-step episode, "
-                      "from the table below.", grid_table(grid, results, rows_cfg)]
+                      "interval, each seed in brackets) and lane metres per "
+                      f"{protocol['max_episode_steps']}-step episode, from the table below; "
+                      "- : no such row.", grid_table(grid, results, rows_cfg)]
     if maps and generalise:
         away = {**protocol, "episodes": int(generalise_episodes or protocol["episodes"])}
         parts.append(f"## Generalisation: the same agents, unchanged, on other maps\n\n"
