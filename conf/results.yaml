@@ -242,8 +242,11 @@ conclusions: |
   shows: it stays on the road in 2 of 3 seeds (laps in 20 of 20 episodes), but zigzags
   across both lanes (|omega| 2.1-3.4 rad/s, |lateral| 10-22 cm); the third seed leaves the
   road in every episode. So the paper's claim holds where leaving the road is cheap; with
-  its own -1000 ending we do not see it on embeddings (the raw-CNN rows with the paper's
-  settings are below).
+  its own -1000 ending we do not see it on embeddings. From raw pixels with the paper's
+  settings (one seed each, 15,000 steps, about 65 minutes each) neither reward drives: the
+  lane reward stands still (0.0 m in 1000 steps, no termination), the tile penalty creeps
+  1.7 m and never leaves the road; the paper's tile-penalty agent drove straight and left
+  the lane, which ours do only with the recipe's cheap ending.
 
   **Generalisation (never measured in the paper).** Trained on large_loop only, the state and
   encoded agents lap `loop` in every episode and `town` (3-way and 4-way intersections) in
