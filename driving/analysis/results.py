@@ -119,12 +119,17 @@ def _present(runs_root: Path, name: str, folders: list[str], marker: str = "chec
     return runs
 
 
+def _budget(results: list[dict]) -> str:
+    """The env steps the runs trained, each distinct value once."""
+    return "/".join(sorted({str(r.get("train_steps", "-")) for r in results}))
+
+
 def table(rows: dict[str, list[dict]]) -> str:
     """Rows of evaluation summaries (one per seed) -> Markdown, mean ± 95 % interval."""
     head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min"] + [c[1] for c in COLUMNS]
     lines = md_head(head)
     for name, results in rows.items():
-        budget = "/".join(sorted({str(r.get("train_steps", "-")) for r in results}))
+        budget = _budget(results)
         best_at = "/".join(str(r.get("step", "-")) for r in results)
         wall = _cell([r["wall_min"] for r in results if "wall_min" in r], "{:.0f}") if any(
             "wall_min" in r for r in results) else "-"
@@ -161,9 +166,8 @@ def grid_table(grid: dict[str, dict[str, str | None]], results: dict[str, list[d
             else:
                 laps = _cell([r["summary"]["success"] for r in runs], "{:.0%}")
                 metres = _cell([r["summary"]["lane_distance_m"] for r in runs], "{:.1f}")
-                steps = "/".join(sorted({str(r.get("train_steps", "-")) for r in runs}))
                 out.append(f"laps {laps}{_per_seed([r['summary'] for r in runs])}, {metres} m; "
-                           f"{len(runs)} seed{'s' if len(runs) > 1 else ''}, {steps} steps")
+                           f"{len(runs)} seed{'s' if len(runs) > 1 else ''}, {_budget(runs)} steps")
         lines.append(md_row([name, *out]))
     return "\n".join(lines)
 
@@ -273,17 +277,16 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     env_cfg = json.loads(json.dumps(load_policy(resolve_checkpoint(first)).config["env"]))
     results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol)]
     curves(rows, out / "curves.png")
-    parts = [f"# {title}", notes.strip(),
+    glance = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
+              "interval, each seed in brackets) and lane metres per "
+              f"{protocol['max_episode_steps']}-step episode, from the table below; "
+              "- : no such row.", grid_table(grid, results, rows_cfg)] if grid else []
+    parts = [f"# {title}", notes.strip(), *glance,
              f"Protocol: best.pt of each run, {protocol['episodes']} episodes from the seeded starts of "
              f"seed {protocol['seed']} (the same poses for every row), {protocol['max_episode_steps']} "
              "steps each. Cells: mean ± 95 % interval across seeds (Student t; with three seeds it is "
              "wide, and a rate's interval can pass 0 % or 100 %), each seed's lap rate in brackets.",
              table(results), "![learning curves](curves.png)"]
-    if grid:
-        parts[2:2] = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
-                      "interval, each seed in brackets) and lane metres per "
-                      f"{protocol['max_episode_steps']}-step episode, from the table below; "
-                      "- : no such row.", grid_table(grid, results, rows_cfg)]
     if maps and generalise:
         away = {**protocol, "episodes": int(generalise_episodes or protocol["episodes"])}
         parts.append(f"## Generalisation: the same agents, unchanged, on other maps\n\n"
