@@ -105,6 +105,10 @@ def test_best_checkpoint_by_a_chosen_criterion(tmp_path):
     assert all(e["criterion"] == "centred_lane_distance_m" for e in evals)
     assert all(e["score"] == e["centred_lane_distance_m"] for e in evals)
     assert ws.timing["env_s"] > 0 and ws.timing["update_s"] > 0  # the loop's split (benchmark)
+    # the warm-up's share (80 of 240 steps, no updates to overlap with): part of env_s, and the
+    # loop's wall clock to its end at least that
+    assert 0 < ws.timing["warmup_env_s"] < ws.timing["env_s"]
+    assert ws.timing["warmup_wall_s"] >= ws.timing["warmup_env_s"]
     best = max(evals, key=lambda e: e["score"])
     state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
     assert state["step"] == best["step"]
@@ -358,3 +362,14 @@ def test_n_step_training_runs_and_records_the_setting(tmp_path):
     assert run.replay.buffers[0].n_step == 3 and run.config["replay"]["n_step"] == 3
     assert run.replay.sample(8).discount is not None
     run.close()
+
+
+def test_train_benchmark_splits_the_warm_up_from_the_steady_loop():
+    from driving.analysis.bench_train import measure
+
+    row = measure("state", 160, overlap=False, num_envs=1, autoencoder=None)
+    assert row["warmup_steps"] == 40 and row["updates"] > 0
+    assert 0 < row["warmup_env_s"] < row["env_s"] and 0 < row["warmup_wall_s"] < row["wall_s"]
+    assert row["steady_env_steps_per_s"] > 0
+    # overlap can at best hide the shorter of (env after the warm-up, updates): never below 1
+    assert row["overlap_bound"] >= 1 and row["steady_overlap_bound"] >= 1

@@ -11,7 +11,10 @@ updates per second of the whole loop (wall clock from the first step to the
 last, construction and evaluation excluded), with /proc/loadavg beside it; the
 ratio overlapped / sequential is what the variants are compared by. The sequential row
 also splits its wall clock into env stepping, updates and the rest, and `overlap_bound` is
-the ratio overlap could at best reach on two cores: wall / (rest + max(env, updates)).
+the ratio overlap could at best reach on two cores: the warm-up's env steps have no updates
+to overlap with, so wall / (rest + warm-up env + max(env after the warm-up, updates)).
+`steady_*` is the same comparison after the warm-up (`start` = steps // 4 of them here, a
+recipe's run 1,000 of 15,000): what the rest of a long run gets.
 """
 
 from __future__ import annotations
@@ -63,17 +66,27 @@ def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str
         evals = [json.loads(line) for line in (Path(run_dir) / "eval.jsonl").read_text().splitlines()]
         wall -= sum(e["eval_wall_s"] for e in evals)
         updates = ws.agent.num_updates
-        env_s, update_s = ws.timing["env_s"], ws.timing["update_s"]
+        timing = dict(ws.timing)
+    env_s, update_s, warm_env = timing["env_s"], timing["update_s"], timing["warmup_env_s"]
+    steady_wall = wall - timing["warmup_wall_s"]
     row = {"obs": obs, "overlap": overlap, "num_envs": num_envs, "steps": steps,
            "wall_s": round(wall, 2), "env_steps_per_s": round(steps / wall, 1),
            "updates_per_s": round(updates / wall, 1), "updates": updates,
-           "env_s": round(env_s, 2), "update_s": round(update_s, 2), "loadavg": loadavg()}
+           "env_s": round(env_s, 2), "update_s": round(update_s, 2),
+           "warmup_steps": start, "warmup_wall_s": round(timing["warmup_wall_s"], 2),
+           "steady_env_steps_per_s": round((steps - start) / steady_wall, 1),
+           "loadavg": loadavg()}
     if not overlap:
-        # What overlap could at best give this loop on two cores: the env step and the updates
-        # side by side, the rest (acting, the replay, bookkeeping) still in series.
+        # What overlap could at best give this loop on two cores: after the warm-up the env
+        # step and the updates side by side; the warm-up's env steps and the rest (acting, the
+        # replay, bookkeeping) still in series.
         rest = max(0.0, wall - env_s - update_s)
         row["other_s"] = round(rest, 2)
-        row["overlap_bound"] = round(wall / (rest + max(env_s, update_s)), 2)
+        row["warmup_env_s"] = round(warm_env, 2)
+        row["overlap_bound"] = round(wall / (rest + warm_env + max(env_s - warm_env, update_s)), 2)
+        steady_rest = max(0.0, steady_wall - (env_s - warm_env) - update_s)
+        row["steady_overlap_bound"] = round(
+            steady_wall / (steady_rest + max(env_s - warm_env, update_s)), 2)
     return row
 
 
@@ -93,6 +106,9 @@ def run(steps: int = 3000, autoencoder: str | None = None, pixel_steps: int = 60
             out["ratios"][f"{obs}/overlap_{workers}env_over_sequential"] = round(
                 over["env_steps_per_s"] / seq["env_steps_per_s"], 2)
             out["ratios"][f"{obs}/overlap_bound"] = seq["overlap_bound"]
+            out["ratios"][f"{obs}/steady_overlap_{workers}env_over_sequential"] = round(
+                over["steady_env_steps_per_s"] / seq["steady_env_steps_per_s"], 2)
+            out["ratios"][f"{obs}/steady_overlap_bound"] = seq["steady_overlap_bound"]
             if obs in PAPER:
                 out["ratios"][f"{obs}/300k_min_overlap_{workers}env"] = round(
                     300_000 / over["env_steps_per_s"] / 60, 1)

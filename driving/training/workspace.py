@@ -140,8 +140,10 @@ class Workspace:
         self._noise = float(cfg.algo.exploration_noise)
         self.step = self.episode = 0
         # Seconds of this process's loop spent stepping the envs and updating (overlapped:
-        # env_s is the whole step, the updates done while the workers stepped included).
-        self.timing = {"env_s": 0.0, "update_s": 0.0}
+        # env_s is the whole step, the updates done while the workers stepped included);
+        # warmup_env_s is env_s's part before train.start_steps (no updates to overlap with)
+        # and warmup_wall_s the loop's wall clock to the end of the warm-up.
+        self.timing = {"env_s": 0.0, "update_s": 0.0, "warmup_env_s": 0.0, "warmup_wall_s": 0.0}
         self.last_eval, self.best_score = math.nan, -math.inf
         self.last_eval_step = self.last_save_step = -1
         resume_step = None
@@ -168,6 +170,7 @@ class Workspace:
         episodes = [_EpisodeStats() for _ in range(n)]
         self.update_stats = _Averages()
         owed = 0.0
+        start_steps, loop_t0 = int(t.start_steps), time.perf_counter()
         with logging_redirect_tqdm(), tqdm(total=total, initial=self.step, unit="step",
                                            disable=not t.progress, mininterval=1.0,
                                            dynamic_ncols=True) as bar:
@@ -181,6 +184,9 @@ class Workspace:
                 steps = self.envs.step_wait()
                 env_time = time.perf_counter() - t0
                 self.timing["env_s"] += env_time
+                if self.step < start_steps:
+                    self.timing["warmup_env_s"] += env_time
+                    self.timing["warmup_wall_s"] = time.perf_counter() - loop_t0
                 self.step += n
                 for k in range(n):
                     done = bool(steps.terminated[k] or steps.truncated[k])
