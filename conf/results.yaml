@@ -318,7 +318,12 @@ conclusions: |
   preset on embeddings runs 149 env steps/s overlapped (`train.overlap=true`), 300,000 steps
   in 34 minutes (57 sequential), evaluation excluded (scripts/benchmark.py train,
   docs/benchmarks/train.json); its own evaluation cadence (5 episodes every 1,000 steps) adds
-  2.5 evaluation steps per training step, so a run with it takes hours. Overlapped collection
+  2.5 evaluation steps per training step, so a run with it takes hours. The paper's 300,000
+  steps from raw pixels would take about 15 hours of a core here with the DrQ recipe (103
+  minutes per 35,000 steps, one update per two env steps) and about 22 hours with the paper's
+  settings (66 minutes per 15,000, one update per step). Updates are 92 % of a pixel loop's
+  wall clock (47 of 51 s in the train benchmark), so a GPU would shorten it by about what it
+  speeds up the update; not measured: no GPU was lent to these sessions. Overlapped collection
   against the sequential loop, same run, quiet machine: 1.70x for the paper's encoded DDPG,
   1.39x for the encoded TD3 recipe, 1.04x state, 0.93x pixels. The benchmark splits each
   sequential loop into env stepping and updates: overlap can at best give 1.72x encoded, 1.15x

@@ -13,7 +13,7 @@ ratio overlapped / sequential is what the variants are compared by. The sequenti
 also splits its wall clock into env stepping, updates and the rest, and `overlap_bound` is
 the ratio overlap could at best reach on two cores: the warm-up's env steps have no updates
 to overlap with, so wall / (rest + warm-up env + max(env after the warm-up, updates)).
-`steady_*` is the same comparison after the warm-up (`start` = steps // 4 of them here, a
+`steady_*` is the same comparison after the warm-up (min(500, steps // 4) steps here, a
 recipe's run 1,000 of 15,000): what the rest of a long run gets.
 """
 
