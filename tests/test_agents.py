@@ -231,6 +231,14 @@ def test_random_shift_benchmark_times_both_ways():
     assert "loadavg_before" in row["crop"]
 
 
+def test_frame_stack_sampling_benchmark_times_both_ways():
+    from driving.analysis.bench_agent import measure_stack_sampling
+
+    row = measure_stack_sampling(batch_size=4, capacity=20, repeats=2)
+    assert row["whole"]["ms"] > 0 and row["rebuilt"]["ms"] > 0 and row["rebuilt_over_whole_ms"] > 0
+    assert row["whole_over_rebuilt_memory"] == 3.0  # one frame per slot instead of three
+
+
 def test_vector_hidden_widths_are_config():
     from driving.agents.td3 import TD3Agent
 

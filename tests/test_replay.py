@@ -178,3 +178,81 @@ def test_one_step_batches_carry_no_discount_and_agents_use_the_given_one():
     q_zero = agent.target_q(reward, next_obs, terminated, torch.zeros(4, 1))
     assert torch.allclose(q_zero, reward)  # gamma^k = 0: nothing bootstrapped
     assert not torch.allclose(q_default, q_zero)
+
+
+def stacked_episodes(episodes: list[int], k: int, c: int = 3):
+    """What StackFrames gives for episodes of these lengths: frame t's pixels say t (t counts
+    every frame, finals included); stack[t] is frame t's observation (HxWx(c*k), oldest first,
+    the episode's first frame repeated before it starts). Yields ("start", obs) and
+    ("step", t, next_obs, terminated, last): even-length episodes terminate, odd ones truncate."""
+    t, truth = 0, {}
+    steps = []
+    for length in episodes:
+        frames = [frame(t, (4, 5, c))] * k
+        truth[t] = np.concatenate(frames, axis=-1)
+        steps.append(("start", truth[t]))
+        for i in range(length):
+            frames = [*frames[1:], frame(t + 1, (4, 5, c))]
+            truth[t + 1] = np.concatenate(frames, axis=-1)
+            last = i == length - 1
+            steps.append(("step", t, truth[t + 1], last and length % 2 == 0, last))
+            t += 1
+        t += 1
+    return steps, truth
+
+
+def fill_stacked(buffer: ReplayBuffer, steps) -> None:
+    for step in steps:
+        if step[0] == "start":
+            buffer.start_episode(step[1])
+        else:
+            _, t, next_obs, terminated, last = step
+            buffer.add(np.full(2, t, np.float32), float(t), next_obs, terminated=terminated,
+                       truncated=last and not terminated)
+
+
+@pytest.mark.parametrize("n_step", [1, 3])
+@pytest.mark.parametrize("capacity", [200, 23])
+def test_frame_stacks_are_stored_once_and_rebuilt_exactly(n_step, capacity):
+    k, gamma = 3, 0.5
+    episodes = [1, 2, 5, 4, 7, 3, 6, 2, 9]
+    steps, truth = stacked_episodes(episodes, k)
+    lean = ReplayBuffer((4, 5, 3 * k), np.uint8, 2, capacity=capacity, n_step=n_step,
+                        discount=gamma, frame_stack=k)
+    fill_stacked(lean, steps)
+    assert lean.obs.shape == (capacity, 4, 5, 3)  # one frame per slot, not k
+    assert len(lean) == int(lean.valid.sum())
+    batch = lean.sample(2000)
+    assert batch.obs.shape == (2000, 4, 5, 3 * k)
+    t = batch.action[:, 0].astype(int)
+    for i in range(len(t)):
+        np.testing.assert_array_equal(batch.obs[i], truth[t[i]])
+        ahead = 1 if batch.discount is None else round(np.log(batch.discount[i]) / np.log(gamma))
+        np.testing.assert_array_equal(batch.next_obs[i], truth[t[i] + ahead])
+    if capacity == 200:  # nothing overwritten: every transition is there
+        assert len(lean) == sum(episodes) and set(t) == {s[1] for s in steps if s[0] == "step"}
+    else:  # the oldest stacks whose frames were overwritten are never drawn
+        oldest = max(truth) + 1 - capacity  # the first frame still stored
+        stored = {s[1] for s in steps if s[0] == "step"}
+        assert all(tt >= oldest for tt in t) and set(t) < stored
+
+
+def test_a_stacked_buffer_saves_and_loads_its_positions():
+    k = 2
+    steps, truth = stacked_episodes([3, 4, 5], k)
+    buffer = ReplayBuffer((4, 5, 6), np.uint8, 2, capacity=9, seed=1, frame_stack=k)
+    fill_stacked(buffer, steps)
+    other = ReplayBuffer((4, 5, 6), np.uint8, 2, capacity=9, seed=5, frame_stack=k)
+    other.load_state_dict(buffer.state_dict())
+    a, b = buffer.sample(50), other.sample(50)
+    np.testing.assert_array_equal(a.obs, b.obs)
+    np.testing.assert_array_equal(a.next_obs, b.next_obs)
+    with pytest.raises(ValueError, match="frame stacks of 2, this one 1"):
+        ReplayBuffer((4, 5, 6), np.uint8, 2, capacity=9).load_state_dict(buffer.state_dict())
+
+
+def test_frame_stack_memory_and_shapes():
+    assert ReplayBuffer.bytes_per_slot((120, 160, 9), np.uint8, 2, frame_stack=3) == \
+        ReplayBuffer.bytes_per_slot((120, 160, 3), np.uint8, 2) + 4
+    with pytest.raises(ValueError, match=r"HxWx\(c\*3\)"):
+        ReplayBuffer((120, 160, 4), np.uint8, 2, capacity=4, frame_stack=3)

@@ -199,6 +199,24 @@ def test_a_frame_stack_trains_and_loads_back_with_its_stack(tmp_path):
     assert np.array_equal(first[..., :3], first[..., 6:])  # the first frame in every slot
     nxt, *_ = env.step(np.array([1.0, 1.0], np.float32))
     assert np.array_equal(nxt[..., :6], first[..., 3:]) and not np.array_equal(nxt[..., 6:], first[..., 6:])
+    # The replay stores each stack's newest frame and rebuilds the stacks StackFrames made
+    # (reward t keys each transition to the observations it saw).
+    from driving.training.replay import ReplayBuffer
+
+    lean = ReplayBuffer((60, 80, 9), np.uint8, 2, capacity=10, frame_stack=3)
+    seen, t = {}, 0
+    for episode in range(3):
+        obs, _ = env.reset(seed=episode)
+        lean.start_episode(obs)
+        for i in range(4):
+            nxt, *_ = env.step(np.array([1.0, 0.5], np.float32))
+            seen[t] = (obs, nxt)
+            lean.add(np.zeros(2, np.float32), float(t), nxt, terminated=False, truncated=i == 3)
+            obs, t = nxt, t + 1
+    batch = lean.sample(64)
+    assert lean.obs.shape[-1] == 3 and len(lean) < 12  # 15 frames in 10 slots
+    for obs, reward, nxt in zip(batch.obs, batch.reward, batch.next_obs, strict=True):
+        assert np.array_equal(obs, seen[int(reward)][0]) and np.array_equal(nxt, seen[int(reward)][1])
     env.close()
     with pytest.raises(ValueError, match="frame stacks are for obs=pixels"):
         make_env({"id": "Pendulum-v1"}, None, {"kind": "vector", "frame_stack": 2})
@@ -206,6 +224,7 @@ def test_a_frame_stack_trains_and_loads_back_with_its_stack(tmp_path):
     ws = Workspace(config(*PIXELS, "obs.frame_stack=2", "train.total_steps=60"), run_dir=tmp_path)
     ws.train()
     assert ws.config["algo"]["obs_shape"] == [60, 80, 6]
+    assert ws.replay.buffers[0].obs.shape[1:] == (60, 80, 3)  # one frame per slot
     policy = load_policy(tmp_path / "checkpoints" / "latest.pt")
     env = policy.make_env()
     obs, _ = env.reset(seed=1)

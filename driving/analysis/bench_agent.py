@@ -4,7 +4,8 @@ Gradient updates per second on random batches (no env, no replay sampling), for
 - pixels at 120 x 160: batch 64 and 256; separate (the paper's) and shared
   encoders; fp32 and bf16 autocast; channels_last off and on;
 - 480-dim vectors (the paper's encoded state): batch 64 and 256, fp32 and bf16;
-plus replay bytes per transition. /proc/loadavg is logged beside every figure,
+plus replay bytes per transition and the replay's frame-stack sampling (stacks stored whole
+or rebuilt from one frame per slot). /proc/loadavg is logged beside every figure,
 since the machine is shared and a loaded core halves a rate.
 Targets, as ratios: shared + bf16 + channels_last >= 3x the paper-faithful fp32
 rate, and vector TD3 >= 150 updates/s at batch 256.
@@ -137,6 +138,39 @@ def measure_random_shift(batch_size: int = 64, pad: int = 4, repeats: int = 30) 
     return rates
 
 
+def measure_stack_sampling(frame_stack: int = 3, batch_size: int = 64, capacity: int = 2000,
+                           n_step: int = 3, repeats: int = 20) -> dict[str, Any]:
+    """Sampling a batch of frame stacks from the replay, both ways in one run: stored whole
+    (k frames per slot) and stored once and rebuilt (one frame per slot, replay.py); the
+    same episodes of random frames, 3-step returns as the pixel recipe; ms and memory."""
+    rng = np.random.default_rng(0)
+    shape = (*PIXEL_SHAPE[:2], PIXEL_SHAPE[2] * frame_stack)
+    frames = rng.integers(0, 256, (64, *shape), dtype=np.uint8)
+    rows: dict[str, Any] = {"frame_stack": frame_stack, "batch_size": batch_size,
+                            "capacity": capacity}
+    for name, stack in (("whole", 1), ("rebuilt", frame_stack), ("whole_again", 1)):
+        buffer = ReplayBuffer(shape, np.uint8, 2, capacity, n_step=n_step, frame_stack=stack)
+        buffer.start_episode(frames[0])
+        for t in range(capacity):
+            end = t % 500 == 499
+            buffer.add(np.zeros(2, np.float32), 0.0, frames[t % 64], False, end)
+            if end:
+                buffer.start_episode(frames[(t + 1) % 64])
+        buffer.sample(batch_size)
+        load_before = loadavg()
+        start = time.perf_counter()
+        for _ in range(repeats):
+            buffer.sample(batch_size)
+        rows[name] = {"ms": round((time.perf_counter() - start) / repeats * 1e3, 3),
+                      "frame_bytes": int(buffer.obs.nbytes),
+                      "loadavg_before": load_before, "loadavg_after": loadavg()}
+    whole_ms = min(rows["whole"]["ms"], rows["whole_again"]["ms"])
+    rows["rebuilt_over_whole_ms"] = round(rows["rebuilt"]["ms"] / whole_ms, 3)
+    rows["whole_over_rebuilt_memory"] = round(
+        rows["whole"]["frame_bytes"] / rows["rebuilt"]["frame_bytes"], 3)
+    return rows
+
+
 def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
         vector_batches: tuple[int, ...] = (64, 256)) -> dict[str, Any]:
@@ -164,6 +198,8 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
     print(json.dumps({"denormal_adam": denormal_adam}), flush=True)
     shift = measure_random_shift()
     print(json.dumps({"random_shift": shift}), flush=True)
+    stacks = measure_stack_sampling()
+    print(json.dumps({"frame_stack_sampling": stacks}), flush=True)
 
     def rate(rows: list[dict], **match: Any) -> float:
         return next(r["updates_per_s"] for r in rows
@@ -186,6 +222,7 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         "ratios": ratios,
         "denormal_adam": denormal_adam,
         "random_shift": shift,
+        "frame_stack_sampling": stacks,
         "targets": {
             "shared_bf16_cl_over_separate_fp32_at_least": 3.0,
             "vector_batch256_updates_per_s_at_least": 150.0,
@@ -197,6 +234,8 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
             f"vector_{VECTOR_DIM}": ReplayBuffer.bytes_per_slot((VECTOR_DIM,), np.float32, 2),
             "pixels_120x160_capacity_100000_GB":
                 ReplayBuffer.bytes_needed(PIXEL_SHAPE, np.uint8, 2, 100_000) / 1e9,
+            "pixels_120x160_stack3_capacity_100000_GB":
+                ReplayBuffer.bytes_needed((*PIXEL_SHAPE[:2], 9), np.uint8, 2, 100_000, 3) / 1e9,
         },
     }
     if out_path is not None:

@@ -66,7 +66,8 @@ class StackFrames(gym.Wrapper):
     """The last k camera frames side by side in the channels: HxWx(3k) uint8, newest last.
     At an episode's start the first frame fills every slot. The pixel CNN takes the 3k
     channels as they come (DrQ-v2 and the Atari agents stack 3-4 frames, so that one
-    observation carries motion). The replay stores the stacked frames: k times the memory."""
+    observation carries motion). The replay stores each stack's newest frame once and rebuilds
+    the stacks when it samples (replay.py): one frame of memory per step, not k."""
 
     def __init__(self, env: gym.Env, k: int):
         super().__init__(env)

@@ -124,7 +124,8 @@ class Workspace:
             self.config["obs"]["sha256"] = copy_autoencoder(cfg.obs.checkpoint, self.run_dir)
         self.replay = VectorReplay(t.num_envs, obs_space.shape, obs_space.dtype, action_space.shape[0],
                                    cfg.replay.capacity, seed=cfg.seed,
-                                   n_step=int(cfg.replay.n_step), discount=float(cfg.algo.discount))
+                                   n_step=int(cfg.replay.n_step), discount=float(cfg.algo.discount),
+                                   frame_stack=int(cfg.obs.get("frame_stack") or 1))
         # train.warmup.policy=expert: the scripted expert (plus noise) fills the first start_steps
         self.expert = instantiate(t.warmup.expert) if t.warmup.policy == "expert" else None
         self.warmup_rng = np.random.default_rng([int(cfg.seed), 7])
