@@ -55,6 +55,9 @@ notes: |
       checkpoint.every=5000 eval.video=false seed=$s                                      # paper_pixels_s$s
   python scripts/train.py +experiment=paper_td3_tile_penalty train.total_steps=15000 eval.every=5000 eval.seed=1000000 \
       checkpoint.every=5000 eval.video=false seed=$s                                      # paper_pixels_tile_s$s
+  # the recipe as it now is with collection overlapped (2 env workers) and, on the same quiet machine, in series
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt train.num_envs=2 train.overlap=true seed=$s  # encoded_ov2_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt seed=0    # encoded_seqref_s0
   python scripts/results_report.py runs_root=RUNS out=docs/results/learning               # this page
   ```
 
@@ -112,6 +115,8 @@ rows:
   "Encoded TD3 (paper settings), tile penalty": [paper_encoded_tile_s0, paper_encoded_tile_s1, paper_encoded_tile_s2]
   "Raw CNN TD3 (paper settings), lane reward": [paper_pixels_s0, paper_pixels_s1, paper_pixels_s2]
   "Raw CNN TD3 (paper settings), tile penalty": [paper_pixels_tile_s0, paper_pixels_tile_s1, paper_pixels_tile_s2]
+  "Encoded TD3 (the recipe now), 2 envs in workers while the learner updates": [encoded_ov2_s0, encoded_ov2_s1, encoded_ov2_s2]
+  "Encoded TD3 (the recipe now), one env in series, run beside the 2-env rows": [encoded_seqref_s0]
 grid:  # the paper's two questions: input x (reward, settings); cells name rows above.
   # The paper's settings do not use a recipe: one cell per input.
   "Raw CNN (+recipe=pixels_drq)":
@@ -243,10 +248,16 @@ conclusions: |
   across both lanes (|omega| 2.1-3.4 rad/s, |lateral| 10-22 cm); the third seed leaves the
   road in every episode. So the paper's claim holds where leaving the road is cheap; with
   its own -1000 ending we do not see it on embeddings. From raw pixels with the paper's
-  settings (one seed each, 15,000 steps, about 65 minutes each) neither reward drives: the
-  lane reward stands still (0.0 m in 1000 steps, no termination), the tile penalty creeps
-  1.7 m and never leaves the road; the paper's tile-penalty agent drove straight and left
-  the lane, which ours do only with the recipe's cheap ending.
+  settings (3 seeds each, 15,000 steps, 49-66 minutes each) neither reward laps. The lane
+  reward stands still in two seeds (0.0 m in 1000 steps) and creeps 1.0 m in the third, never
+  leaving the road. The tile penalty gives three behaviours in three seeds, none a lap: seed 0
+  creeps 1.7 m; seed 1 drives circles about 0.6 m across (|omega| 1.2 rad/s at 0.7 m/s) over
+  the same 3-5 tiles, which the lane metres count (18.4 m per episode: the lane pose follows
+  the heading's direction) but the laps do not; seed 2 drives onto about 10 new tiles in 14 s
+  and then hits an object (70 % of its episodes) or leaves the road (30 %), in every episode:
+  the paper's "ending the series of trajectories as soon as possible". So from pixels the
+  paper's claim holds in one seed of three, and the tile penalty makes two of three pixel
+  agents drive (in circles, or into an object) where the lane reward leaves them standing.
 
   **Generalisation (never measured in the paper).** Trained on large_loop only, the state and
   encoded agents lap `loop` in every episode and `town` (3-way and 4-way intersections) in
@@ -324,17 +335,25 @@ conclusions: |
   settings (66 minutes per 15,000, one update per step). Updates are 92 % of a pixel loop's
   wall clock (47 of 51 s in the train benchmark), so a GPU would shorten it by about what it
   speeds up the update; not measured: no GPU was lent to these sessions. Overlapped collection
-  against the sequential loop, same run, quiet machine: 1.70x for the paper's encoded DDPG,
-  1.39x for the encoded TD3 recipe, 1.04x state, 0.93x pixels. The benchmark splits each
-  sequential loop into env stepping and updates: overlap can at best give 1.72x encoded, 1.15x
-  state (the updates take 6.5 of its 8.1 s) and 1.04x pixels (updates 47 of 51 s) on two
-  cores, so 1.6x is reachable only where the env and the learner take about equal time.
+  against the sequential loop (scripts/benchmark.py train, 4,000 steps, quiet machine, the
+  latest entry of docs/benchmarks/train.json): the encoded TD3 recipe 1.43x with one env
+  worker and 1.78x with two (`train.num_envs=2 train.overlap=true`), the paper's encoded DDPG
+  1.57x and 1.74x (its 300,000 steps: 40 minutes with two workers, 71 in series), state 1.00x
+  (its updates take 15.1 of its 18.6 s: overlap can give it at most 1.11x), pixels 0.93x-1.06x
+  (session 4: updates 47 of 51 s). So the 1.6x target is met for encoded runs with two
+  workers and cannot be for the state and pixel loops, whose learner is the whole loop. The
+  two-worker recipe drives as well as the one in series (its row: laps in 20 of 20 episodes in
+  3 of 3 seeds, 1.1-1.5 cm mean |lateral|); its runs took 3.5-3.9 minutes against 4.25 for
+  the same recipe in series on the same quiet machine: the training loop about 130 s against
+  205, but the evaluations (15,000 rendered steps in a run) still run in series in the
+  learner. That in-series run reproduced encoded_n3b15_s0, run two code versions earlier,
+  bit for bit (the same return and lane metres at every evaluation).
 
-  **Not done, and why.** The DrQ tile penalty has one seed and the raw-CNN rows with the
-  paper's settings one seed each (each pixel run is 1-2 hours of a core here; the runs of
-  the other seeds resume from their checkpoints); the frame-stack lever and LayerNorm on
-  pixels (built and tested, not trained); the expert warm-up, n-step and DrQ levers one at a
-  time on pixels.
+  **Not done, and why.** The DrQ tile penalty has one seed (each DrQ pixel run is about 1.5
+  hours of a core here; the other seeds resume from their checkpoints); the frame-stack lever
+  and LayerNorm on pixels (built and tested, not trained: the replay now stores a stack's
+  frames once, so a 3-frame stack needs no more replay memory than one frame); the expert
+  warm-up, n-step and DrQ levers one at a time on pixels.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
