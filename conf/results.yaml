@@ -87,6 +87,9 @@ notes: |
   episodes): state_s0's ran 500-step episodes (the recipe's 1000-step evaluations came after
   it), so its lane metres sit at half of the others'; every number in the tables comes from the
   one 1000-step protocol below.
+# Rerun the cached evaluations (report_eval_*.json in the run folders) that predate a metric
+# the lane metrics now report; left false, their cells for that metric read "-".
+refresh_missing_metrics: false
 protocol:
   episodes: 20
   seed: 1000000

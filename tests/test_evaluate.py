@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -41,6 +43,36 @@ def test_pd_controller_completes_laps_and_stays_in_lane():
     assert s["mean_abs_lateral_m"] < 0.02
     assert s["lane_distance_m"] > 20
     assert s["net_displacement_per_step_m"] < s["path_length_m"] / 900
+    # driving the lane's way, the net lane metres are the lane metres
+    assert all(r["net_lane_distance_m"] == pytest.approx(r["lane_distance_m"], rel=1e-6)
+               for r in records)
+    env.close()
+
+
+def test_circles_gain_lane_metres_but_no_net_lane_metres():
+    """The lane pose follows the heading, so each half of a circle counts as driving along
+    one of the two lanes; net_lane_distance_m keeps the start's direction and cancels them."""
+    env = gym.make("duckdrive/LaneFollowing-v0", map="large_loop", max_episode_steps=300)
+    g = env.unwrapped.geometry
+    (px, py), (tx, ty) = g.points[(4, 1)][0, 16], g.tangents[(4, 1)][0, 16]  # a straight tile
+    pose = (float(px), float(py), math.atan2(ty, tx))
+    results = {}
+    for name, action in (("circle", [0.25, 0.5]), ("straight", [0.5, 0.5])):
+        metrics = LaneMetrics()
+        _, info = env.reset(seed=0, options={"pose": pose})
+        metrics.begin(env, info)
+        for _ in range(300):
+            _, _, term, trunc, info = env.step(np.array(action, np.float32))
+            metrics.step(env, info)
+            if term or trunc:
+                break
+        results[name] = metrics.end(env, info, term)
+    circle, straight = results["circle"], results["straight"]
+    assert circle["laps"] == 0 and circle["tiles_visited"] == 1 and circle["off_road"] == 0
+    assert circle["lane_distance_m"] > 2.0  # about 1.5 circles of 0.15 m radius
+    assert circle["net_lane_distance_m"] < 0.2 * circle["lane_distance_m"]
+    assert straight["net_lane_distance_m"] == pytest.approx(straight["lane_distance_m"], rel=1e-6)
+    assert straight["net_lane_distance_m"] > 1.0
     env.close()
 
 

@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
 
-from driving.analysis.results import ablation_table, first_step, grid_table, interval, table, write_report
+from driving.analysis.results import (
+    ablation_table,
+    first_step,
+    grid_table,
+    interval,
+    table,
+    write_report,
+)
 from driving.training.workspace import Workspace
 
 os.environ["WANDB_MODE"] = "disabled"
@@ -42,6 +50,17 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     before = cache.stat().st_mtime_ns
     write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
     assert cache.stat().st_mtime_ns == before  # read, not rerun
+    # A cache written before a metric existed: its cell reads "-" until asked to refresh.
+    saved = json.loads(cache.read_text())
+    del saved["summary"]["net_lane_distance_m"]
+    cache.write_text(json.dumps(saved))
+    stale = write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
+    assert "| tiny state | 2 |" in stale.read_text() and "net lane m" in stale.read_text()
+    row = next(line for line in stale.read_text().splitlines() if line.startswith("| tiny state"))
+    assert row.split(" | ")[7] == "-"  # the net lane m cell of the two seeds
+    write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "",
+                 refresh_missing_metrics=True)
+    assert "net_lane_distance_m" in json.loads(cache.read_text())["summary"]  # rerun
     assert "laps without termination" in table({"r": [{"summary": {
         "success": 1.0, "lane_distance_m": 2.0, "terminated": 0.0, "mean_abs_lateral_m": 0.01,
         "mean_abs_omega": 0.5, "episode_return": 3.0}}]})

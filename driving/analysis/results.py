@@ -28,11 +28,13 @@ from driving.analysis.report import md_head, md_row, wall_minutes
 from driving.experts import ExpertPolicy, LaneFollowingController
 from driving.files import read_jsonl, write_text
 from driving.training.factory import load_policy, make_env, resolve_checkpoint
+from driving.training.metrics import LaneMetrics
 from driving.training.rollout import evaluate
 from driving.training.video import EpisodeVideo
 
 log = logging.getLogger(__name__)
 COLUMNS = (("success", "laps without termination", "{:.0%}"), ("lane_distance_m", "lane m", "{:.1f}"),
+           ("net_lane_distance_m", "net lane m", "{:.1f}"),
            ("terminated", "terminated", "{:.0%}"), ("mean_abs_lateral_m", "|lateral| m", "{:.3f}"),
            ("mean_abs_omega", "|omega| rad/s", "{:.2f}"), ("episode_return", "return", "{:.0f}"))
 T95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
@@ -55,11 +57,13 @@ def trained_steps(run: Path) -> int:
 
 
 def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
-                 env_kwargs: dict | None = None, tag: str | None = None) -> dict[str, Any]:
+                 env_kwargs: dict | None = None, tag: str | None = None,
+                 require: tuple[str, ...] = ()) -> dict[str, Any]:
     """The run's best.pt under `protocol` (cached in the run folder as report_eval_<tag>.json).
 
     map_name: another map; env_kwargs: other env kwargs (an appearance set), which become
-    part of the protocol the cache is keyed by.
+    part of the protocol the cache is keyed by. require: metric keys a cached summary must
+    hold (a cache written before a metric existed lacks it): one that lacks any is rerun.
     """
     if env_kwargs:
         protocol = {**protocol, "env_kwargs": env_kwargs}
@@ -68,7 +72,8 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
     identity = {"file": path.name, "bytes": path.stat().st_size, "mtime_ns": path.stat().st_mtime_ns}
     if cache.exists():
         saved = json.loads(cache.read_text())
-        if saved.get("protocol") == protocol and saved.get("identity", identity) == identity:
+        if (saved.get("protocol") == protocol and saved.get("identity", identity) == identity
+                and set(require) <= set(saved.get("summary", {}))):
             return saved
     policy = load_policy(path)
     env = policy.make_env(None, protocol["max_episode_steps"], **(env_kwargs or {}),
@@ -133,7 +138,9 @@ def table(rows: dict[str, list[dict]]) -> str:
         best_at = "/".join(str(r.get("step", "-")) for r in results)
         wall = _cell([r["wall_min"] for r in results if "wall_min" in r], "{:.0f}") if any(
             "wall_min" in r for r in results) else "-"
-        cells = [_cell([r["summary"][key] for r in results], fmt) for key, _, fmt in COLUMNS]
+        # a metric newer than a cached evaluation is "-" (refresh_missing_metrics reruns it)
+        cells = [_cell([r["summary"].get(key, math.nan) for r in results], fmt)
+                 for key, _, fmt in COLUMNS]
         cells[0] += _per_seed([r["summary"] for r in results])
         lines.append(md_row([name, len(results), budget, best_at, wall, *cells]))
     return "\n".join(lines)
@@ -255,14 +262,17 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
                  maps: list[str], generalise: list[str], gifs: bool, title: str, notes: str,
                  generalise_episodes: int | None = None, conclusions: str = "",
                  appearance: dict | None = None, ablations: dict | None = None,
-                 grid: dict | None = None) -> Path:
+                 grid: dict | None = None, refresh_missing_metrics: bool = False) -> Path:
     """Evaluate every row's runs, then write out/README.md, curves.png and GIFs.
 
     appearance: {rows: {name: [runs]}, conditions: {name: env kwargs}, episodes, notes}:
     those runs evaluated under each condition (e.g. the held-out appearance set).
     ablations: {cells: {name: [runs]}, notes, threshold}: the lever table (ablation_table).
     grid: {input: {column: row name}}: the comparison at a glance (grid_table), above the table.
+    refresh_missing_metrics: rerun the cached evaluations that lack a metric the lane
+    metrics now report (otherwise their cells for it read "-").
     """
+    require = LaneMetrics.KEYS if refresh_missing_metrics else ()
     unknown = sorted({r for cells in (grid or {}).values() for r in cells.values() if r} - set(rows_cfg))
     if unknown:  # before anything is evaluated
         raise ValueError(f"conf/results.yaml: grid names rows that its rows lack: {unknown}")
@@ -272,7 +282,8 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
         present = _present(runs_root, name, folders)
         if present:
             rows[name] = present
-    results = {name: [evaluate_run(r, protocol) for r in runs] for name, runs in rows.items()}
+    results = {name: [evaluate_run(r, protocol, require=require) for r in runs]
+               for name, runs in rows.items()}
     first = next(iter(rows.values()))[0]
     env_cfg = json.loads(json.dumps(load_policy(resolve_checkpoint(first)).config["env"]))
     results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol)]
@@ -292,12 +303,12 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
         parts.append(f"## Generalisation: the same agents, unchanged, on other maps\n\n"
                      f"{away['episodes']} seeded episodes per map, otherwise the protocol above.")
         for map_name in maps:
-            gen = {name: [evaluate_run(r, away, map_name) for r in rows[name]]
+            gen = {name: [evaluate_run(r, away, map_name, require=require) for r in rows[name]]
                    for name in generalise if name in rows}
             gen["PD expert (reference)"] = [evaluate_expert(env_cfg, away, map_name)]
             parts += [f"### {map_name}", table(gen)]
     if appearance and appearance.get("rows"):
-        parts += _appearance_section(runs_root, appearance, protocol)
+        parts += _appearance_section(runs_root, appearance, protocol, require)
     if ablations and ablations.get("cells"):
         parts += ["## Lever ablations", str(ablations.get("notes") or "").strip(),
                   ablation_table(runs_root, ablations["cells"], float(ablations.get("threshold", 0.9)))]
@@ -315,7 +326,8 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
 
 
-def _appearance_section(runs_root: Path, appearance: dict, protocol: dict) -> list[str]:
+def _appearance_section(runs_root: Path, appearance: dict, protocol: dict,
+                        require: tuple[str, ...] = ()) -> list[str]:
     """One table per appearance condition: the rows' best.pt under those env kwargs."""
     away = {**protocol, "episodes": int(appearance.get("episodes") or protocol["episodes"]),
             "max_episode_steps": int(appearance.get("max_episode_steps") or protocol["max_episode_steps"])}
@@ -327,7 +339,8 @@ def _appearance_section(runs_root: Path, appearance: dict, protocol: dict) -> li
             runs = _present(runs_root, name, folders)
             if runs:
                 rows[name] = [evaluate_run(r, away, env_kwargs=env_kwargs,
-                                           tag=f"appearance_{condition}") for r in runs]
+                                           tag=f"appearance_{condition}", require=require)
+                              for r in runs]
         if rows:
             parts += [f"### {condition}", table(rows)]
     return parts

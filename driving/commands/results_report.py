@@ -28,5 +28,5 @@ def main(cfg: DictConfig) -> None:
                         bool(cfg.gifs), str(cfg.title), str(cfg.notes),
                         cfg.generalisation.get("episodes"), str(cfg.get("conclusions") or ""),
                         _plain(cfg.get("appearance")), _plain(cfg.get("ablations")),
-                        _plain(cfg.get("grid")))
+                        _plain(cfg.get("grid")), bool(cfg.refresh_missing_metrics))
     log.info("wrote %s", path)

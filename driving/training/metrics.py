@@ -85,7 +85,11 @@ class LaneMetrics:
     well on reward and zero here.
 
     lane_distance_m (net metres along the lane), clean_lane_distance_m (the same, 0
-    for an episode that terminated: the best-checkpoint criterion), path_length_m,
+    for an episode that terminated: the best-checkpoint criterion),
+    net_lane_distance_m (|metres along the lane in the direction of travel the episode
+    started in|: the lane pose follows the heading, so a robot driving circles gains
+    lane_distance_m in both halves of each circle; here the halves cancel, while a U-turn
+    and driving on the other way still counts), path_length_m,
     tiles_visited, laps, mean/median |lateral| and |heading error| while on the lane,
     off_lane_steps, collided, off_road, mean_abs_omega (rad/s),
     net_displacement_per_step_m (near 0 with a high |omega|: spinning), survival_time_s,
@@ -96,7 +100,7 @@ class LaneMetrics:
 
     criterion = "clean_lane_distance_m"
     KEYS = ("success", "lane_distance_m", "clean_lane_distance_m", "centred_lane_distance_m",
-            "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m", "median_abs_lateral_m",
+            "net_lane_distance_m", "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m", "median_abs_lateral_m",
             "mean_abs_heading_rad", "median_abs_heading_rad", "off_lane_steps", "collided",
             "off_road", "mean_abs_omega", "net_displacement_per_step_m", "survival_time_s")
     CENTRE_TOLERANCE_M = 0.1
@@ -114,14 +118,33 @@ class LaneMetrics:
         self.start_tile = self.prev_tile = info["tile"]
         self.visited, self.since_lap = {self.start_tile}, set()
         self.lateral, self.heading, self.omega = [], [], []
-        self.lane_m = self.path_m = self.centred_m = 0.0
+        self.lane_m = self.path_m = self.centred_m = self.directed_m = 0.0
         self.laps = self.off_lane = self.steps = 0
+        self.geometry = env.unwrapped.geometry
+        self.ref = self._direction(self.start_xy, float(info.get("heading", 0.0)))
+
+    def _direction(self, xy, heading: float) -> float | None:
+        """The lane direction (radians) at xy of the path best aligned with `heading`."""
+        lp = self.geometry.lane_pose(xy, heading)
+        return None if lp is None else math.atan2(lp.tangent[1], lp.tangent[0])
+
+    def _directed_step(self, xy: np.ndarray, heading: float) -> None:
+        """Progress along the start's direction of travel: the lane that continues the last
+        step's lane direction, whatever way the robot faces."""
+        if self.ref is None:  # started off the lane: the direction of the first lane reached
+            self.ref = self._direction(xy, heading)
+            return
+        lp = self.geometry.lane_pose(xy, self.ref)
+        if lp is not None:
+            self.directed_m += float(np.dot(xy - self.prev_xy, lp.tangent))
+            self.ref = math.atan2(lp.tangent[1], lp.tangent[0])
 
     def step(self, env: Any, info: dict) -> None:
         self.steps += 1
         self.lane_m += float(info["progress"])
         xy = np.array([info["x"], info["y"]])
         self.path_m += float(np.linalg.norm(xy - self.prev_xy))
+        self._directed_step(xy, float(info.get("heading", 0.0)))
         self.prev_xy = xy
         self.omega.append(abs(float(info["omega"])))
         if info["on_lane"]:
@@ -151,6 +174,7 @@ class LaneMetrics:
             "lane_distance_m": self.lane_m,
             "clean_lane_distance_m": 0.0 if terminated else self.lane_m,
             "centred_lane_distance_m": 0.0 if terminated else self.centred_m,
+            "net_lane_distance_m": abs(self.directed_m),
             "path_length_m": self.path_m,
             "tiles_visited": float(len(self.visited - {None})),
             "laps": float(self.laps),
