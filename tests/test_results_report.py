@@ -108,6 +108,9 @@ def test_the_grid_reads_each_cell_from_its_row_and_names_the_missing_ones():
     assert lines[2].startswith("| encoded | laps 90% ± 25 (100%/90%/80%), 27.0 ± 2.5 m; 3 seeds, 15000 steps |")
     assert lines[2].endswith("| not run (3 seeds planned) |")
     assert lines[3] == "| raw CNN | laps 40%, 11.7 m; 1 seed, 15000 steps | - |"
+    # net lane metres once every seed's evaluation has them
+    results["px lane"][0]["summary"]["net_lane_distance_m"] = 2.5
+    assert "| raw CNN | laps 40%, 2.5 net m; 1 seed, 15000 steps | - |" in grid_table(grid, results)
 
 
 def test_a_grid_naming_an_unknown_row_is_an_error(tmp_path):

@@ -156,7 +156,8 @@ def grid_table(grid: dict[str, dict[str, str | None]], results: dict[str, list[d
     """The comparison at a glance: one line per input, one column per (reward, settings).
 
     grid: {input: {column: row name of conf/results.yaml's rows, or null}}. Each cell reads
-    that row's evaluations: laps (each seed's) and lane metres; a row with no runs says
+    that row's evaluations: laps (each seed's) and net lane metres (lane metres, "m", where an
+    evaluation predates them); a row with no runs says
     "not run" (with how many seeds it plans, from `planned`); a cell left out or null is "-".
     """
     columns = list(dict.fromkeys(c for cells in grid.values() for c in cells))
@@ -172,8 +173,11 @@ def grid_table(grid: dict[str, dict[str, str | None]], results: dict[str, list[d
                 out.append(f"not run ({len((planned or {}).get(row, []))} seeds planned)")
             else:
                 laps = _cell([r["summary"]["success"] for r in runs], "{:.0%}")
-                metres = _cell([r["summary"]["lane_distance_m"] for r in runs], "{:.1f}")
-                out.append(f"laps {laps}{_per_seed([r['summary'] for r in runs])}, {metres} m; "
+                # net lane metres where every seed's evaluation has them (circles cancel)
+                net = all("net_lane_distance_m" in r["summary"] for r in runs)
+                key, unit = ("net_lane_distance_m", "net m") if net else ("lane_distance_m", "m")
+                metres = _cell([r["summary"][key] for r in runs], "{:.1f}")
+                out.append(f"laps {laps}{_per_seed([r['summary'] for r in runs])}, {metres} {unit}; "
                            f"{len(runs)} seed{'s' if len(runs) > 1 else ''}, {_budget(runs)} steps")
         lines.append(md_row([name, *out]))
     return "\n".join(lines)
@@ -289,9 +293,9 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol)]
     curves(rows, out / "curves.png")
     glance = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
-              "interval, each seed in brackets) and lane metres per "
-              f"{protocol['max_episode_steps']}-step episode, from the table below; "
-              "- : no such row.", grid_table(grid, results, rows_cfg)] if grid else []
+              "interval, each seed in brackets) and net lane metres (in the start's "
+              f"direction of travel) per {protocol['max_episode_steps']}-step episode, from the "
+              "table below; - : no such row.", grid_table(grid, results, rows_cfg)] if grid else []
     parts = [f"# {title}", notes.strip(), *glance,
              f"Protocol: best.pt of each run, {protocol['episodes']} episodes from the seeded starts of "
              f"seed {protocol['seed']} (the same poses for every row), {protocol['max_episode_steps']} "
