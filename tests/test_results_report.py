@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -15,6 +16,7 @@ from driving.analysis.results import (
     grid_table,
     interval,
     table,
+    turned_back,
     write_report,
 )
 from driving.training.workspace import Workspace
@@ -61,6 +63,14 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "",
                  refresh_missing_metrics=True)
     assert "net_lane_distance_m" in json.loads(cache.read_text())["summary"]  # rerun
+    # "turned back": episodes whose lane metres exceed their net lane metres (U-turn, circles)
+    ahead = {"lane_distance_m": 10.0, "net_lane_distance_m": 10.0}
+    back = {"lane_distance_m": 10.0, "net_lane_distance_m": 7.0}
+    assert turned_back({"episodes": [ahead, back, ahead, ahead]}) == 0.25
+    assert math.isnan(turned_back({"episodes": [{"lane_distance_m": 1.0}]}))
+    fresh = next(line for line in (tmp_path / "out" / "README.md").read_text().splitlines()
+                 if line.startswith("| tiny state"))
+    assert fresh.split(" | ")[8] == "0% ± 0"  # the state agent never turns back
     assert "laps without termination" in table({"r": [{"summary": {
         "success": 1.0, "lane_distance_m": 2.0, "terminated": 0.0, "mean_abs_lateral_m": 0.01,
         "mean_abs_omega": 0.5, "episode_return": 3.0}}]})

@@ -129,9 +129,27 @@ def _budget(results: list[dict]) -> str:
     return "/".join(sorted({str(r.get("train_steps", "-")) for r in results}))
 
 
+TURNED_BACK_M = 0.2
+"""Lane metres beyond the net lane metres at which an episode counts as turned back."""
+
+
+def turned_back(result: dict) -> float:
+    """The share of a run's episodes driven partly against their start's direction of travel
+    (a U-turn, or circles): lane metres more than TURNED_BACK_M above the net lane metres.
+    nan where the episodes predate the net lane metres."""
+    episodes = result.get("episodes") or []
+    if not episodes or any("net_lane_distance_m" not in e for e in episodes):
+        return math.nan
+    return float(np.mean([e["lane_distance_m"] - e["net_lane_distance_m"] > TURNED_BACK_M
+                          for e in episodes]))
+
+
 def table(rows: dict[str, list[dict]]) -> str:
     """Rows of evaluation summaries (one per seed) -> Markdown, mean ± 95 % interval."""
-    head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min"] + [c[1] for c in COLUMNS]
+    names = [c[1] for c in COLUMNS]
+    at = names.index("net lane m") + 1
+    head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min", *names[:at], "turned back",
+            *names[at:]]
     lines = md_head(head)
     for name, results in rows.items():
         budget = _budget(results)
@@ -142,6 +160,7 @@ def table(rows: dict[str, list[dict]]) -> str:
         cells = [_cell([r["summary"].get(key, math.nan) for r in results], fmt)
                  for key, _, fmt in COLUMNS]
         cells[0] += _per_seed([r["summary"] for r in results])
+        cells.insert(at, _cell([turned_back(r) for r in results], "{:.0%}"))
         lines.append(md_row([name, len(results), budget, best_at, wall, *cells]))
     return "\n".join(lines)
 
