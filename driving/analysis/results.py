@@ -129,8 +129,9 @@ def _budget(results: list[dict]) -> str:
     return "/".join(sorted({str(r.get("train_steps", "-")) for r in results}))
 
 
-TURNED_BACK_M = 0.2
-"""Lane metres beyond the net lane metres at which an episode counts as turned back."""
+TURNED_BACK_M = 0.05
+"""Lane metres beyond the net lane metres at which an episode counts as turned back (an
+episode driven the start's way has them equal: the same lane path either way)."""
 
 
 def turned_back(result: dict) -> float:
