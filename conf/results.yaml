@@ -66,7 +66,26 @@ notes: |
   earlier recipe (n_step 1, beta 3): add `replay.n_step=1 reward.beta=3` to its command to
   reproduce it; the levers written in a command come on top of that. pixels_drq_tile_s0 ran
   its first 5,000 steps at b423fa3 and was resumed from that checkpoint at 3c6dc6e (the
-  faster DrQ shift; the same update, bit for bit).
+  faster DrQ shift; the same update, bit for bit); pixels_drq_tile_s1 and s2 were stopped
+  at their 10,000- and 5,000-step checkpoints and resumed from them (replay saved) at 3c6dc6e.
+
+  Two columns came after most runs were evaluated: *net lane m*, the lane metres in the
+  direction of travel the episode started in (the lane pose follows the heading, so a robot
+  driving circles gains lane metres in both halves of each circle; net lane metres cancel
+  them, while a U-turn and driving on the other way still counts), and *turned back*, the
+  share of episodes whose lane metres exceed their net lane metres by more than 5 cm (a
+  U-turn, circles, or creeping back and forth; an episode driven the start's way has the two
+  equal). The main table's runs were re-evaluated for them under the same protocol (the same
+  best.pt, starts and episodes; what `refresh_missing_metrics=true` does), except the rows
+  whose cells for them read "-". The other columns came out as before, except in rows first
+  evaluated before 8e74322 (the frozen encoder's BatchNorm folded into its convolutions: the
+  same embeddings to 1e-6), where a marginal episode can end otherwise: the no-speed-floor
+  agent's laps went from 90 to 95 % (one episode), the encoded lane-reward row's return from
+  732 to 731 (|omega| 0.71 to 0.70), the paper-settings encoded row's from -505 to -506; and
+  the plain pixel row's budget and wall clock now read 35,000 steps and 135 minutes, what
+  its latest checkpoint says (resumed after its first evaluation; its best.pt is the
+  15,000-step one). The generalisation and appearance tables were not rerun; their cells for
+  the two read "-".
 
   The recipe (`conf/recipe/`): TD3 (twin critics, policy noise 0.2, delay 2), Adam 1e-4 / 1e-3,
   batch 64, Gaussian exploration 0.1, 1,000 random warm-up steps; the `driving` reward
@@ -215,8 +234,10 @@ conclusions: |
   lane centre" optimum that a -1000 replacement makes safest, as the first session's presets
   showed. **Without the speed floor** (wheels in [0, 1], the agent chooses its speed; one seed)
   the recipe's agent drives faster, not slower: about 1.1 m/s (the wheels' top speed is 1.2),
-  34.5 m per episode, laps in 90 % of the episodes with 1.8 cm mean |lateral|, but with
-  |omega| 1.8 rad/s (steering harder at speed) and 10 % of its episodes ending off the road.
+  34.8 m per episode, laps in 95 % of the episodes with 1.9 cm mean |lateral|, but with
+  |omega| 1.8 rad/s (steering harder at speed) and 5 % of its episodes ending off the road
+  (90 % and 10 % in its first evaluation, before the encoder's BatchNorm was folded: one
+  marginal episode of 20 ends the other way).
 
   **Raw CNN or embeddings?** At an equal budget of 15,000 env steps, embeddings: the encoded
   agents lap in every episode of all 3 seeds; the plain raw-CNN recipe (one seed, about 40
@@ -226,16 +247,27 @@ conclusions: |
   laps in every training-time evaluation from 10,000 (one seed) or 20,000 steps (two seeds)
   on, and its best checkpoints (30,000-35,000 steps, about 95-110 minutes of a shared core)
   lap in 20 of 20 seeded episodes in 3 of 3 seeds, with 2.7-4.5 cm mean |lateral| and 0.56
-  rad/s |omega|: the encoded agents' numbers. So the paper's reason to pretrain holds here as
-  a matter of cost (an encoded agent drives after 5,000-10,000 steps and 6-15 minutes; the
-  pixel agent after 10,000-20,000 and 40-60 minutes), not of what the agent can finally do.
+  rad/s |omega|: the encoded agents' numbers. But they learned one way round the loop: 8 of
+  the 20 seeded starts face clockwise, and in every one of those 8, in each of the 3 seeds, the
+  DrQ agent turns around (7-130 cm in; the episode traced turned on the first curve) and laps
+  counter-clockwise (turned back: 40 % of their episodes; net lane metres 28.1-28.3 against
+  28.5-28.6). The lap counter counts a lap either way, so their 100 % stands, as a lap of the
+  other lane. The state agents and the encoded agents of both recipes drive the way they
+  start (turned back in 1 of their 180 episodes: an encoded agent that turned at its start on
+  a curve). So the paper's reason to pretrain holds here as a matter of cost (an encoded
+  agent drives after 5,000-10,000 steps and 6-15 minutes; the pixel agent after 10,000-20,000
+  and 40-60 minutes), and, by the turned-back column, of what the agent learns: the laps
+  alone would say the two drive alike.
   The DrQ agents also carry over to the other maps better than the plain pixel one (the
   generalisation tables).
 
   **Does the tile penalty help?** It depends on what ending an episode costs. With the
   recipe's reward (a -10 terminal penalty added to the step) it makes the agent leave the
-  lane: 3 of 3 encoded seeds, the plain pixel seed and the DrQ pixel seed (35,000 steps;
-  5 % laps, 3.5 m) drive straight onto the next tile and off the road within about 1 m. With
+  lane: 3 of 3 encoded seeds, the plain pixel seed and 3 of 3 DrQ pixel seeds (35,000 steps
+  each, about 1.3-1.7 hours of a shared core) drive onto the next tile and off the road. Two
+  DrQ seeds drive dead straight (both wheels at one command, |omega| 0) off the road 0.86 m
+  and 1.1 s in, from every start and at every training-time evaluation of their 35,000 steps;
+  the third reaches about 5 tiles and 3.5 m first (laps 5/0/0 %). With
   delta 0.2 and R 500 a new tile is worth +100 while each step on a tile costs 0.2 per step
   already spent there, so ending the episode on the next tile beats driving on when the
   ending costs 10. This is the paper's own finding (section 4.4: "ending the series of
@@ -255,8 +287,9 @@ conclusions: |
   reward stands still in two seeds (0.0 m in 1000 steps) and creeps 1.0 m in the third, never
   leaving the road. The tile penalty gives three behaviours in three seeds, none a lap: seed 0
   creeps 1.7 m; seed 1 drives circles about 0.6 m across (|omega| 1.2 rad/s at 0.7 m/s) over
-  the same 3-5 tiles, which the lane metres count (18.4 m per episode: the lane pose follows
-  the heading's direction) but the laps do not; seed 2 drives onto about 10 new tiles in 14 s
+  the same 3-5 tiles, which the lane metres counted (18.4 m per episode: the lane pose follows
+  the heading's direction) and the net lane metres do not (2.5 m; turned back in 20 of 20
+  episodes); seed 2 drives onto about 10 new tiles in 14 s
   and then hits an object (70 % of its episodes) or leaves the road (30 %), in every episode:
   the paper's "ending the series of trajectories as soon as possible". So from pixels the
   paper's claim holds in one seed of three, and the tile penalty makes two of three pixel
@@ -352,11 +385,14 @@ conclusions: |
   learner. That in-series run reproduced encoded_n3b15_s0, run two code versions earlier,
   bit for bit (the same return and lane metres at every evaluation).
 
-  **Not done, and why.** The DrQ tile penalty has one seed (each DrQ pixel run is about 1.5
-  hours of a core here; the other seeds resume from their checkpoints); the frame-stack lever
-  and LayerNorm on pixels (built and tested, not trained: the replay now stores a stack's
-  frames once, so a 3-frame stack needs no more replay memory than one frame); the expert
-  warm-up, n-step and DrQ levers one at a time on pixels.
+  **Not done, and why.** The frame-stack lever on pixels (`obs.frame_stack=3`; its first seed
+  is under way and resumes from its checkpoints; each DrQ pixel run is about 1.5 hours of a
+  core here, 3 seeds about 5) and LayerNorm on pixels (built and tested, not trained); the
+  expert warm-up, n-step and DrQ levers one at a time on pixels; the generalisation and
+  appearance tables' net lane metres (their evaluations predate the metric). The
+  best-checkpoint criterion (clean lane metres) still counts a circle's lane metres; for the
+  agents that lap the two differ by at most the metres before a U-turn (0.4 of 28.6 m for the
+  DrQ agents), and a net criterion could change which checkpoint a circling run keeps.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
