@@ -75,11 +75,12 @@ notes: |
   them, while a U-turn and driving on the other way still counts), and *turned back*, the
   share of episodes whose lane metres exceed their net lane metres by more than 5 cm (a
   U-turn, circles, or creeping back and forth; an episode driven the start's way has the two
-  equal). The main table's runs were re-evaluated for them under the same protocol (the same
-  best.pt, starts and episodes; what `refresh_missing_metrics=true` does), except the rows
-  whose cells for them read "-". The other columns came out as before, except in rows first
+  equal). Every run of the main table was re-evaluated for them under the same protocol (the
+  same best.pt, starts and episodes; what `refresh_missing_metrics=true` does). The other
+  columns came out as before, except in rows first
   evaluated before 8e74322 (the frozen encoder's BatchNorm folded into its convolutions: the
-  same embeddings to 1e-6), where a marginal episode can end otherwise: the no-speed-floor
+  same embeddings to 1e-6), where a marginal episode can end otherwise and intervals move in
+  their last digit (the 3-step, beta 6 and LayerNorm rows): the no-speed-floor
   agent's laps went from 90 to 95 % (one episode), the encoded lane-reward row's return from
   732 to 731 (|omega| 0.71 to 0.70), the paper-settings encoded row's from -505 to -506; and
   the plain pixel row's budget and wall clock now read 35,000 steps and 135 minutes, what
@@ -252,12 +253,20 @@ conclusions: |
   DrQ agent turns around (7-130 cm in; the episode traced turned on the first curve) and laps
   counter-clockwise (turned back: 40 % of their episodes; net lane metres 28.1-28.3 against
   28.5-28.6). The lap counter counts a lap either way, so their 100 % stands, as a lap of the
-  other lane. The state agents and the encoded agents of both recipes drive the way they
-  start (turned back in 1 of their 180 episodes: an encoded agent that turned at its start on
-  a curve). So the paper's reason to pretrain holds here as a matter of cost (an encoded
-  agent drives after 5,000-10,000 steps and 6-15 minutes; the pixel agent after 10,000-20,000
-  and 40-60 minutes), and, by the turned-back column, of what the agent learns: the laps
-  alone would say the two drive alike.
+  other lane. This is not a pixel trait: it comes with 3-step returns and a light
+  lane-distance weight, which the DrQ recipe has (beta 3). The encoded agents with 3-step
+  returns and beta 3 turn around in the same 8 starts in 3 of 3 seeds; with beta 6 or 10 in 1
+  of 3, with the lane-pose autoencoder and beta 6 in 2 of 3, with LayerNorm in 2 of 3 (8 and 5
+  of the 8), trained 30,000 steps in 3 of 3 (8, 8, 5); every encoded episode that turned back
+  is one of the 8 (the turned-back column; the per-episode records in the runs' caches). The
+  encoded recipe as it now is (3-step returns, beta 15; with one env or two), the earlier
+  recipe (1-step returns, beta 3), beta 10 with decaying exploration and the state control
+  (1-step returns) drive the way they start: 1 of their 320 episodes turned back. Why the
+  counter-clockwise way, we did not test; it has the loop's left curves,
+  whose lane centre has the larger radius (0.7 tile against 0.3 for a right curve). A DrQ run
+  with beta 15 is the next lever to try. So the paper's reason to pretrain holds here as a
+  matter of cost (an encoded agent drives after 5,000-10,000 steps and 6-15 minutes; the
+  pixel agent after 10,000-20,000 and 40-60 minutes), not of what the agent can finally do.
   The DrQ agents also carry over to the other maps better than the plain pixel one (the
   generalisation tables).
 
@@ -318,7 +327,8 @@ conclusions: |
   decay (same laps, 2.1 cm), an |omega| penalty of 0.1 (smoother, 0.72 rad/s, one seed at
   90 %). Batch 256 with Adam 3e-4 (CleanRL's defaults) hurts: 5/100/40 %. On the encoded
   recipe, 3-step returns keep 100 % laps in 3 of 3 seeds, lower |omega| (0.55-0.57 rad/s)
-  and |lateral| to 2.2-3.6 cm (plain: 2.4-4.3); an autoencoder with an auxiliary lane-pose
+  and |lateral| to 2.2-3.6 cm (plain: 2.4-4.3), but all three turn around in the 8
+  clockwise starts (above), which beta 15 undoes; an autoencoder with an auxiliary lane-pose
   head (weight 0.1) makes the embedding more linear in the lane pose (a ridge probe reads
   lane distance at R^2 0.93 and heading at 0.84, against 0.86 and 0.76 for the plain
   autoencoder) and its agents lap in 3 of 3 seeds, but their |lateral| is not lower (2.5-7.2
