@@ -84,7 +84,7 @@ class LaneMetrics:
     """How well the robot drives, not just its reward: the paper's spinning policy scores
     well on reward and zero here.
 
-    lane_distance_m (net metres along the lane), clean_lane_distance_m (the same, 0
+    lane_distance_m (metres along the lane the robot faces), clean_lane_distance_m (the same, 0
     for an episode that terminated: the best-checkpoint criterion),
     net_lane_distance_m (|metres along the lane in the direction of travel the episode
     started in|: the lane pose follows the heading, so a robot driving circles gains
@@ -100,9 +100,10 @@ class LaneMetrics:
 
     criterion = "clean_lane_distance_m"
     KEYS = ("success", "lane_distance_m", "clean_lane_distance_m", "centred_lane_distance_m",
-            "net_lane_distance_m", "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m", "median_abs_lateral_m",
-            "mean_abs_heading_rad", "median_abs_heading_rad", "off_lane_steps", "collided",
-            "off_road", "mean_abs_omega", "net_displacement_per_step_m", "survival_time_s")
+            "net_lane_distance_m", "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m",
+            "median_abs_lateral_m", "mean_abs_heading_rad", "median_abs_heading_rad",
+            "off_lane_steps", "collided", "off_road", "mean_abs_omega",
+            "net_displacement_per_step_m", "survival_time_s")
     CENTRE_TOLERANCE_M = 0.1
     """|lateral| at which a step's progress stops counting for centred_lane_distance_m
     (about the half-width of a Duckietown lane)."""
