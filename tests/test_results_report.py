@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -87,6 +88,24 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     assert '"exposure"' in saved  # the condition is part of the cached protocol
     assert "| base | 2 |" in text and "| gone |" not in text
 
+    # A new machine: the run folders are gone; the archive beside the report holds their
+    # evaluations and curves, and the report regenerates from it alone, the same numbers.
+    kept = tmp_path / "out" / "data" / "tiny_s0"
+    assert {"report_eval_own.json", "report_eval_appearance_held-out.json", "eval.jsonl",
+            "results.json"} <= {p.name for p in kept.iterdir()}
+    (tmp_path / "runs").rename(tmp_path / "moved")
+    again = write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], True, "t", "",
+                         appearance=appearance, ablations=ablations).read_text()
+
+    def rows_of(report):
+        return [line for line in report.splitlines() if line.startswith(("| tiny", "| base", "| PD"))]
+
+    assert rows_of(again) == rows_of(text) and len(rows_of(text)) == 4
+    assert "![tiny state]" not in again  # no checkpoint to draw the GIF from, none drawn before
+    with pytest.raises(ValueError, match="tiny_s0 is only archived"):
+        write_report(tmp_path / "runs", tmp_path / "out", rows, {**protocol, "episodes": 3}, [], [],
+                     False, "t", "")
+
 
 def test_first_step_and_the_ablation_table_read_the_curve(tmp_path):
     evals = [{"step": 1000, "success": 0.2}, {"step": 2000, "success": 0.9}, {"step": 3000, "success": 1.0}]
@@ -100,8 +119,6 @@ def test_first_step_and_the_ablation_table_read_the_curve(tmp_path):
     text = ablation_table(tmp_path, {"a": ["a_s0"]})
     assert "| a | 1 | 95% | 20.0 | 0.020 | 0.70 | 5% | 2000 | 70% |" in text
     # "|lateral|" is escaped: every line of the table has the same number of columns
-    import re
-
     assert "\\|lateral\\| m" in text
     assert len({len(re.findall(r"(?<!\\)\|", line)) for line in text.splitlines()}) == 1
 
@@ -130,3 +147,24 @@ def test_a_grid_naming_an_unknown_row_is_an_error(tmp_path):
         write_report(tmp_path / "runs", tmp_path / "out", {"row": ["missing"], "r": ["r_s0"]},
                      {"episodes": 1, "seed": 0, "max_episode_steps": 5}, [], [], False, "t", "",
                      grid={"encoded": {"lane": "typo row"}})
+
+
+@pytest.mark.parametrize("name", ["results", "results_pixel_levers"])
+def test_every_run_a_report_reads_has_the_command_that_made_it(name):
+    """Each run folder the report's rows, appearance and ablation cells name appears as the
+    comment of a command in its notes (`# <folder>`, `_s$s` for the seeds, `<cell>` a word), so
+    the report can be regenerated from scratch; and the config composes."""
+    with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose(name, overrides=["runs_root=/runs"])
+    sections = [cfg, cfg.get("appearance") or {}, cfg.get("ablations") or {}]
+    notes = "\n".join(str(s.get("notes") or "") for s in sections)
+
+    def pattern(token: str) -> re.Pattern:
+        return re.compile("".join(r"\w+" if part.startswith("<") else r"\d+" if part == "$s"
+                                  else re.escape(part) for part in re.split(r"(<\w+>|\$s)", token)))
+
+    named = [pattern(token) for token in re.findall(r"# ([^\s,;]+)", notes)]
+    folders = {f for s in sections for key in ("rows", "cells") for runs in (s.get(key) or {}).values()
+               for f in runs}
+    assert folders
+    assert sorted(f for f in folders if not any(p.fullmatch(f) for p in named)) == []

@@ -8,7 +8,10 @@ starts from eval.seed, eval.max_episode_steps steps, the eval schema of
 driving/training/metrics.py); the expert row is the PD lane follower on the
 first run's env. A run's evaluation is cached in its folder
 (`report_eval_<map>.json`, keyed by the protocol), so regenerating the report
-reads rather than reruns it. The report holds the table (mean and 95 % interval
+reads rather than reruns it. Each run's small files (those caches, eval.jsonl,
+results.json) are also archived beside the report (`<out>/data/<run>/`): a run
+folder that is gone (a new machine) is then read from there, so the report
+regenerates from the repository alone, as long as the protocol is unchanged. The report holds the table (mean and 95 % interval
 across seeds, Student t), the learning curves of eval return and lane metres,
 a GIF of each row's median seed, and per-map generalisation tables.
 """
@@ -56,6 +59,28 @@ def trained_steps(run: Path) -> int:
     return int(state["step"])
 
 
+ARCHIVE = "data"
+"""The folder beside the report that keeps each run's evaluations and curves (a run-like
+folder without checkpoints)."""
+ARCHIVE_FILES = ("eval.jsonl", "results.json")
+"""What is archived from a run folder besides its report_eval_*.json caches."""
+
+
+def is_archived(run: Path) -> bool:
+    """A run read from the report's archive: its evaluations and curves, no checkpoints."""
+    return not (run / "checkpoints").exists()
+
+
+def archive_run(run: Path, archive: Path) -> Path:
+    """Copy the run's evaluation caches, eval.jsonl and results.json to archive/<run name>/."""
+    kept = archive / run.name
+    kept.mkdir(parents=True, exist_ok=True)
+    for path in [*sorted(run.glob("report_eval_*.json")), *(run / f for f in ARCHIVE_FILES)]:
+        if path.exists():
+            write_text(kept / path.name, path.read_text())
+    return kept
+
+
 def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
                  env_kwargs: dict | None = None, tag: str | None = None,
                  require: tuple[str, ...] = ()) -> dict[str, Any]:
@@ -68,6 +93,8 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
     if env_kwargs:
         protocol = {**protocol, "env_kwargs": env_kwargs}
     cache = run / f"report_eval_{tag or map_name or 'own'}.json"
+    if is_archived(run):
+        return _archived_eval(run, cache, protocol, require)
     path = resolve_checkpoint(run)
     identity = {"file": path.name, "bytes": path.stat().st_size, "mtime_ns": path.stat().st_mtime_ns}
     if cache.exists():
@@ -83,11 +110,28 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
     finally:
         env.close()
     result = {"protocol": protocol, "identity": identity, "checkpoint": policy.checkpoint.name,
-              "step": policy.step,
+              "step": policy.step, "env": json.loads(json.dumps(policy.config["env"], default=str)),
               "train_steps": trained_steps(run), "wall_min": wall_minutes(run),
               "summary": summary, "episodes": records}
     write_text(cache, json.dumps(result, indent=1, default=float))
     return result
+
+
+def _archived_eval(run: Path, cache: Path, protocol: dict, require: tuple[str, ...]) -> dict[str, Any]:
+    """An archived run's cached evaluation, which must be of this very protocol (there is no
+    checkpoint to evaluate it again)."""
+    if not cache.exists():
+        raise FileNotFoundError(f"{cache}: run {run.name} is only archived (no checkpoints) and "
+                                "has no evaluation of this kind: pass runs_root holding its folder")
+    saved = json.loads(cache.read_text())
+    if saved.get("protocol") != protocol:
+        raise ValueError(f"{cache}: run {run.name} is only archived, evaluated under protocol "
+                         f"{saved.get('protocol')}, not {protocol}: pass runs_root holding its folder "
+                         "to evaluate it again")
+    missing = sorted(set(require) - set(saved.get("summary", {})))
+    if missing:
+        log.warning("%s: archived evaluation lacks %s (no checkpoint to rerun it)", cache, missing)
+    return saved
 
 
 def evaluate_expert(env_cfg: dict, protocol: dict, map_name: str | None = None) -> dict[str, Any]:
@@ -116,11 +160,21 @@ def _per_seed(summaries: list[dict]) -> str:
     return " (" + "/".join(f"{s['success']:.0%}" for s in summaries) + ")"
 
 
-def _present(runs_root: Path, name: str, folders: list[str], marker: str = "checkpoints") -> list[Path]:
-    """The row's run folders that hold `marker`, with a warning naming the missing ones' count."""
-    runs = [runs_root / f for f in folders if (runs_root / f / marker).exists()]
+def _present(runs_root: Path, name: str, folders: list[str], marker: str = "checkpoints",
+             archive: Path | None = None) -> list[Path]:
+    """The row's run folders that hold `marker` under runs_root, else their archived copies
+    (archive/<folder>, which hold the evaluation caches rather than checkpoints), with a
+    warning naming the missing ones' count."""
+    kept_marker = {"checkpoints": "report_eval_own.json"}.get(marker, marker)
+    runs = []
+    for folder in folders:
+        if (runs_root / folder / marker).exists():
+            runs.append(runs_root / folder)
+        elif archive is not None and (archive / folder / kept_marker).exists():
+            runs.append(archive / folder)
     if len(runs) < len(folders):
-        log.warning("row %s: %d of %d runs found under %s", name, len(runs), len(folders), runs_root)
+        log.warning("row %s: %d of %d runs found under %s%s", name, len(runs), len(folders), runs_root,
+                    f" or {archive}" if archive else "")
     return runs
 
 
@@ -208,7 +262,8 @@ def first_step(evals: list[dict], key: str, threshold: float) -> int | None:
     return next((int(e["step"]) for e in evals if e.get(key, -math.inf) >= threshold), None)
 
 
-def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: float = 0.9) -> str:
+def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: float = 0.9,
+                   archive: Path | None = None) -> str:
     """Lever ablations at an equal budget: each run's final evaluation (results.json: the
     weights at the end of the budget, not best.pt) and its training-time curve (eval.jsonl):
     the first evaluation step with a lap rate >= threshold and the mean lap rate over the curve."""
@@ -216,7 +271,7 @@ def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: floa
             + [f"first step with >= {threshold:.0%} laps", "mean lap rate over the curve"])
     lines = md_head(head)
     for name, folders in cells.items():
-        runs = _present(runs_root, name, folders, "results.json")
+        runs = _present(runs_root, name, folders, "results.json", archive)
         if not runs:
             continue
         finals = [json.loads((r / "results.json").read_text())["summary"] for r in runs]
@@ -262,10 +317,16 @@ def curves(rows: dict[str, list[Path]], out_png: Path) -> None:
     plt.close(fig)
 
 
-def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: dict) -> Path:
-    """A GIF of the first evaluation episode of the row's median seed (by lane metres)."""
+def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: dict) -> Path | None:
+    """A GIF of the first evaluation episode of the row's median seed (by lane metres).
+    An archived median seed keeps the GIF already drawn (None where there is none)."""
     order = np.argsort([r["summary"]["lane_distance_m"] for r in results])
     run = runs[int(order[len(order) // 2])]
+    if is_archived(run):
+        if out_gif.exists():
+            return out_gif
+        log.warning("%s: the median seed %s is only archived (no checkpoint): no GIF", out_gif, run.name)
+        return None
     source = resolve_checkpoint(run)
     if out_gif.exists() and out_gif.stat().st_mtime > source.stat().st_mtime:
         return out_gif  # drawn from this very checkpoint already
@@ -301,15 +362,18 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     if unknown:  # before anything is evaluated
         raise ValueError(f"conf/results.yaml: grid names rows that its rows lack: {unknown}")
     out.mkdir(parents=True, exist_ok=True)
+    archive = out / ARCHIVE
     rows: dict[str, list[Path]] = {}
     for name, folders in rows_cfg.items():
-        present = _present(runs_root, name, folders)
+        present = _present(runs_root, name, folders, archive=archive)
         if present:
             rows[name] = present
+    if not rows:
+        raise FileNotFoundError(f"no run of the report config's rows under runs_root={runs_root} "
+                                f"or in {archive}")
     results = {name: [evaluate_run(r, protocol, require=require) for r in runs]
                for name, runs in rows.items()}
-    first = next(iter(rows.values()))[0]
-    env_cfg = json.loads(json.dumps(load_policy(resolve_checkpoint(first)).config["env"]))
+    env_cfg = _expert_env(rows, results)
     results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol)]
     curves(rows, out / "curves.png")
     glance = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
@@ -332,10 +396,11 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
             gen["PD expert (reference)"] = [evaluate_expert(env_cfg, away, map_name)]
             parts += [f"### {map_name}", table(gen)]
     if appearance and appearance.get("rows"):
-        parts += _appearance_section(runs_root, appearance, protocol, require)
+        parts += _appearance_section(runs_root, appearance, protocol, require, archive)
     if ablations and ablations.get("cells"):
         parts += ["## Lever ablations", str(ablations.get("notes") or "").strip(),
-                  ablation_table(runs_root, ablations["cells"], float(ablations.get("threshold", 0.9)))]
+                  ablation_table(runs_root, ablations["cells"], float(ablations.get("threshold", 0.9)),
+                                 archive)]
     if gifs:
         parts.append("## The median seed of each row")
         slugs: set[str] = set()
@@ -345,13 +410,36 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
                 slug += "_"
             slugs.add(slug)
             gif = median_gif(runs, results[name], out / f"{slug}.gif", protocol)
-            parts.append(f"**{name}**\n\n![{name}]({gif.name})")
+            if gif is not None:
+                parts.append(f"**{name}**\n\n![{name}]({gif.name})")
     parts.append(conclusions.strip())
+    # every run folder the report read (rows, maps, appearance, ablations), archived after it
+    used = {f for groups in (rows_cfg, (appearance or {}).get("rows") or {},
+                             (ablations or {}).get("cells") or {}) for folders in groups.values()
+            for f in folders}
+    for folder in sorted(used):
+        run = runs_root / folder
+        if (run.is_dir() and run.resolve() != (archive / folder).resolve()
+                and ((run / "checkpoints").exists() or (run / "results.json").exists())):
+            archive_run(run, archive)
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
 
 
+def _expert_env(rows: dict[str, list[Path]], results: dict[str, list[dict]]) -> dict:
+    """The env config of the first row's first run (the PD expert row is driven on it): from
+    its checkpoint, or from its archived evaluation."""
+    name, runs = next(iter(rows.items()))
+    if not is_archived(runs[0]):
+        return json.loads(json.dumps(load_policy(resolve_checkpoint(runs[0])).config["env"]))
+    env = results[name][0].get("env")
+    if env is None:
+        raise ValueError(f"{runs[0]}: an archived evaluation without the env config (written "
+                         "before it was kept): the PD expert row needs the run folder")
+    return env
+
+
 def _appearance_section(runs_root: Path, appearance: dict, protocol: dict,
-                        require: tuple[str, ...] = ()) -> list[str]:
+                        require: tuple[str, ...] = (), archive: Path | None = None) -> list[str]:
     """One table per appearance condition: the rows' best.pt under those env kwargs."""
     away = {**protocol, "episodes": int(appearance.get("episodes") or protocol["episodes"]),
             "max_episode_steps": int(appearance.get("max_episode_steps") or protocol["max_episode_steps"])}
@@ -360,7 +448,7 @@ def _appearance_section(runs_root: Path, appearance: dict, protocol: dict,
     for condition, env_kwargs in appearance["conditions"].items():
         rows = {}
         for name, folders in appearance["rows"].items():
-            runs = _present(runs_root, name, folders)
+            runs = _present(runs_root, name, folders, archive=archive)
             if runs:
                 rows[name] = [evaluate_run(r, away, env_kwargs=env_kwargs,
                                            tag=f"appearance_{condition}", require=require)
