@@ -13,6 +13,11 @@ notes: |
   thread per training, two trainings at a time (load average 3-8 throughout). RUNS and AE_RUN
   stand for the folders the runs were written to.
 
+  The run folders of the rows below were on a machine that has since been reset (2026-12-16),
+  before the report kept an archive: regenerating this report needs them retrained by the
+  commands below. From then on the report archives each run's evaluations and curves beside
+  it (`data/<run>/`), and reads a run folder that is gone from there.
+
   How each row was made (seeds s = 0, 1, 2; `hydra.run.dir=RUNS/<row>_s<s> logger=none`):
 
   ```bash

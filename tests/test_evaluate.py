@@ -67,6 +67,8 @@ def test_circles_gain_lane_metres_but_no_net_lane_metres():
             if term or trunc:
                 break
         results[name] = metrics.end(env, info, term)
+        clean = 0.0 if term else results[name]["net_lane_distance_m"]
+        assert results[name]["clean_net_lane_distance_m"] == clean
     circle, straight = results["circle"], results["straight"]
     assert circle["laps"] == 0 and circle["tiles_visited"] == 1 and circle["off_road"] == 0
     assert circle["lane_distance_m"] > 2.0  # about 1.5 circles of 0.15 m radius

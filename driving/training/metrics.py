@@ -89,7 +89,9 @@ class LaneMetrics:
     net_lane_distance_m (|metres along the lane in the direction of travel the episode
     started in|: the lane pose follows the heading, so a robot driving circles gains
     lane_distance_m in both halves of each circle; here the halves cancel, while a U-turn
-    and driving on the other way still counts), path_length_m,
+    and driving on the other way still counts), clean_net_lane_distance_m (the same, 0 for an
+    episode that terminated: a best-checkpoint criterion that a circling policy cannot game,
+    `eval.criterion=clean_net_lane_distance_m`), path_length_m,
     tiles_visited, laps, mean/median |lateral| and |heading error| while on the lane,
     off_lane_steps, collided, off_road, mean_abs_omega (rad/s),
     net_displacement_per_step_m (near 0 with a high |omega|: spinning), survival_time_s,
@@ -100,7 +102,7 @@ class LaneMetrics:
 
     criterion = "clean_lane_distance_m"
     KEYS = ("success", "lane_distance_m", "clean_lane_distance_m", "centred_lane_distance_m",
-            "net_lane_distance_m", "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m",
+            "net_lane_distance_m", "clean_net_lane_distance_m", "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m",
             "median_abs_lateral_m", "mean_abs_heading_rad", "median_abs_heading_rad",
             "off_lane_steps", "collided", "off_road", "mean_abs_omega",
             "net_displacement_per_step_m", "survival_time_s")
@@ -176,6 +178,7 @@ class LaneMetrics:
             "clean_lane_distance_m": 0.0 if terminated else self.lane_m,
             "centred_lane_distance_m": 0.0 if terminated else self.centred_m,
             "net_lane_distance_m": abs(self.directed_m),
+            "clean_net_lane_distance_m": 0.0 if terminated else abs(self.directed_m),
             "path_length_m": self.path_m,
             "tiles_visited": float(len(self.visited - {None})),
             "laps": float(self.laps),

@@ -100,7 +100,8 @@ class EvalConfig:
     criterion: str | None = None
     """The evaluation summary key best.pt maximises; null: the env's own (lane following:
     clean_lane_distance_m; centred_lane_distance_m also weighs each metre by how near the lane
-    centre it was driven; navigation: reached_goal; other envs: episode_return)."""
+    centre it was driven, clean_net_lane_distance_m counts them in the start's direction of
+    travel only, so circles score nothing; navigation: reached_goal; other envs: episode_return)."""
     video: bool = True
     """An mp4 of the first episode of each evaluation, in videos/."""
     video_fps: int = 30
