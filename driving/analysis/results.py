@@ -11,9 +11,10 @@ first run's env. A run's evaluation is cached in its folder
 reads rather than reruns it. Each run's small files (those caches, eval.jsonl,
 results.json) are also archived beside the report (`<out>/data/<run>/`): a run
 folder that is gone (a new machine) is then read from there, so the report
-regenerates from the repository alone, as long as the protocol is unchanged. The report holds the table (mean and 95 % interval
-across seeds, Student t), the learning curves of eval return and lane metres,
-a GIF of each row's median seed, and per-map generalisation tables.
+regenerates from the repository alone, as long as the protocol is unchanged.
+The report holds the table (mean and 95 % interval across seeds, Student t),
+the learning curves of eval return and lane metres, a GIF of each row's median
+seed, and per-map generalisation tables.
 """
 
 from __future__ import annotations
