@@ -17,6 +17,7 @@ seed: 1000000        # starts: lane poses / navigation scenarios drawn from this
 map: null            # evaluate on another map than the run trained on
 env_kwargs: {}       # env kwargs over the run's own, e.g. '+env_kwargs.randomize=${env.held_out_randomize}'
 max_episode_steps: 1000  # lane: 33 s, room for a lap of large_loop from any start; null: the run's own limit
+num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 video_episodes: 1    # mp4s of the first episodes, in videos/
 name: null           # the row's name in eval.md (default: the policy, or the run folder)
 out: outputs/evaluate/${now:%Y-%m-%d_%H-%M-%S}

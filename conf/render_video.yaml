@@ -12,6 +12,7 @@ seed: 1000000        # start poses: the evaluator's fixed, seeded poses (as scri
 map: null            # override the map the checkpoint was trained on
 out: outputs/videos/${now:%Y-%m-%d_%H-%M-%S}
 fps: 30
+num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 gif: true            # also a short, downscaled GIF of the first episode (for READMEs)
 gif_frames: 100
 gif_scale: 0.4

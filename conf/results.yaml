@@ -115,6 +115,7 @@ notes: |
 # Rerun the cached evaluations (report_eval_*.json in the run folders) that predate a metric
 # the lane metrics now report; left false, their cells for that metric read "-".
 refresh_missing_metrics: false
+num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:
   episodes: 20
   seed: 1000000

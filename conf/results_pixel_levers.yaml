@@ -23,6 +23,7 @@ notes: |
   python scripts/train.py +recipe=pixels_drq reward.beta=15 train.total_steps=35000 seed=$s   # pixels_drq_b15_s$s
   ```
 refresh_missing_metrics: false
+num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
   episodes: 20
   seed: 1000000

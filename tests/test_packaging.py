@@ -120,6 +120,27 @@ def test_every_command_names_a_module_with_a_main():
         assert (ROOT / "scripts" / f"{module}.py").exists(), f"scripts/{module}.py wraps {name}"
 
 
+def test_evaluation_commands_take_one_torch_thread_unless_told(monkeypatch):
+    """evaluate, results and render_video default to num_threads 1 (measured: two threads
+    evaluated a pixel policy 3.5x slower beside a training); a bad value names its config."""
+    import torch
+    from hydra import compose, initialize_config_dir
+
+    from driving.commands import set_torch_threads
+
+    for name in ("evaluate", "render_video", "results", "results_pixel_levers"):
+        with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
+            assert compose(name).num_threads == 1, name
+    calls = []
+    monkeypatch.setattr(torch, "set_num_threads", calls.append)
+    set_torch_threads(1, "conf/evaluate.yaml")
+    set_torch_threads(None, "conf/evaluate.yaml")  # torch's default left alone
+    assert calls == [1]
+    for bad in (0, -2, 1.5, "two", True):
+        with pytest.raises(ValueError, match=r"conf/evaluate\.yaml: num_threads must be"):
+            set_torch_threads(bad, "conf/evaluate.yaml")
+
+
 def test_the_library_api_loads_lazily_and_import_of_the_world_stays_light():
     code = ("import sys, driving.world, driving; heavy = {'torch', 'pybullet', 'hydra'} & "
             "set(sys.modules); assert not heavy, heavy; "

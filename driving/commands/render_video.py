@@ -20,7 +20,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 
 from driving.analysis.trace import EpisodeTrace
-from driving.commands import CONFIG_PATH
+from driving.commands import CONFIG_PATH, set_torch_threads
 from driving.experts import ExpertPolicy
 from driving.files import write_text
 from driving.training.factory import load_policy, make_env, plain
@@ -44,6 +44,7 @@ def policy_and_env(cfg: DictConfig):
 
 @hydra.main(config_path=CONFIG_PATH, config_name="render_video", version_base="1.3")
 def main(cfg: DictConfig) -> None:
+    set_torch_threads(cfg.get("num_threads"), "conf/render_video.yaml")
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     policy, env = policy_and_env(cfg)

@@ -10,7 +10,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from driving.analysis.results import write_report
-from driving.commands import CONFIG_PATH
+from driving.commands import CONFIG_PATH, set_torch_threads
 
 log = logging.getLogger("results_report")
 
@@ -21,6 +21,7 @@ def _plain(node):
 
 @hydra.main(config_path=CONFIG_PATH, config_name="results", version_base="1.3")
 def main(cfg: DictConfig) -> None:
+    set_torch_threads(cfg.get("num_threads"), "the results config")
     rows = OmegaConf.to_container(cfg.rows, resolve=True)
     path = write_report(Path(cfg.runs_root), Path(cfg.out), rows,
                         OmegaConf.to_container(cfg.protocol, resolve=True),
