@@ -8,7 +8,7 @@ out: docs/results/pixel_levers
 title: "The DrQ raw-CNN recipe: levers after the main report"
 notes: |
   Everything here ran on this machine: 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
-  thread per training, three trainings at a time (load average 3-4). RUNS stands for the folder
+  thread per training, three trainings at a time (load average 3.0-3.4; about 90 minutes per run). RUNS stands for the folder
   the runs were written to. The baseline is the DrQ row of docs/results/learning
   (`+recipe=pixels_drq`: DrQ random shifts, 3-step returns, the lane reward with beta 3): laps
   in 20 of 20 seeded episodes in 3 of 3 seeds at 35,000 steps, but turned back in 40 % of its
@@ -35,7 +35,38 @@ generalisation:
   episodes: 5
   rows: ["Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)"]
 gifs: true
-conclusions: ""
+conclusions: |
+  ## What the runs say (written for the runs above)
+
+  **Beta 15 from pixels: no.** The lever that took the U-turns out of the encoded agents makes
+  the DrQ raw CNN circle. At 35,000 steps (best.pt at 25,000, 30,000 and 35,000 steps) no
+  seed laps large_loop in any of the 20 seeded episodes, and none leaves the road: each drives
+  a few tiles (8.7-10 of the map's tiles on average) and then circles near the lane centre
+  (|lateral| 2.9-3.2 cm) until the 1000 steps are up, seed 0 in tight circles (|omega| 3.55
+  rad/s), seeds 1 and 2 in wider ones (1.71 and 2.12 rad/s; the DrQ recipe with beta 3 drives
+  at 0.56). Every episode of every seed is "turned back": lane metres 19.6 / 24.9 / 24.0 per
+  episode, net lane metres 8.0 / 4.4 / 3.9 (the DrQ row with beta 3: 28.1-28.3 net, laps in
+  20 of 20).
+
+  **The reward pays for the circles.** Across the training-time evaluations the return rises
+  to the end (about -30 at 5,000 steps, 235 at 35,000) and so do the lane metres (1 to 22),
+  while the net lane metres peak at 15,000 steps (7.0) and fall to 3.4 (curves.png, right).
+  The v.d term and the progress term measure speed and progress along the lane the robot
+  faces (the lane pose follows the heading, as in the paper and gym-duckietown), so each half
+  of a circle counts as driving along one of the two lanes; with a heavy lateral weight the
+  agents found circling near a lane centre to pay better than what it takes to drive the
+  curves. The same agents, unchanged, drive on other maps: on loop all 3 seeds lap in 5 of 5
+  episodes (net 27.9 / 15.6 / 26.9 m; seed 1 still turns back), on town they lap in 80 / 40 /
+  80 % of the episodes, on zigzag they circle (0 %). On town the PD expert also reads 20 %
+  turned back: one of its 5 episodes has 0.1 m fewer net than lane metres, where the two
+  lookups choose different lanes at an intersection, so on maps with intersections the
+  column also counts a few episodes that did not turn.
+
+  So the DrQ recipe keeps beta 3. The lever these runs point to is a reward that measures
+  progress in the direction of travel the episode started in (as the net lane metres do),
+  which pays nothing for a circle and costs for a U-turn; it is not built yet. Not run: the
+  frame-stack lever (`obs.frame_stack=3`; one seed reached 30,000 steps without a lap in the
+  last session, its run folder was lost with the machine) and the other seeds of it.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}

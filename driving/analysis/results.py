@@ -286,28 +286,37 @@ def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: floa
     return "\n".join(lines)
 
 
+CURVE_KEYS = (("episode_return", "eval return"), ("lane_distance_m", "eval lane metres per episode"),
+              ("net_lane_distance_m", "eval net lane metres per episode"))
+"""The learning curves' panels (a row whose evaluations lack a key, older than the metric,
+is left out of that panel)."""
+
+
 def curves(rows: dict[str, list[Path]], out_png: Path) -> None:
-    """Eval return and lane metres against env steps: mean and 95 % band across seeds."""
+    """Eval return, lane metres and net lane metres against env steps: mean and 95 % band
+    across seeds."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for name, runs in rows.items():
+    fig, axes = plt.subplots(1, len(CURVE_KEYS), figsize=(5.5 * len(CURVE_KEYS), 4))
+    for i, (name, runs) in enumerate(rows.items()):
         evals = [read_jsonl(r / "eval.jsonl") for r in runs]
         evals = [e for e in evals if e]
         if not evals:
             continue
         steps = sorted(set.intersection(*({int(x["step"]) for x in e} for e in evals)))
-        for ax, key in zip(axes, ("episode_return", "lane_distance_m"), strict=True):
+        for ax, (key, _) in zip(axes, CURVE_KEYS, strict=True):  # a row keeps its colour in each
+            if not all(key in x for e in evals for x in e):
+                continue
             series = [[next(x[key] for x in e if int(x["step"]) == s) for e in evals] for s in steps]
             mean_half = [interval(v) for v in series]
             mean = np.array([m for m, _ in mean_half])
             half = np.array([h for _, h in mean_half])
-            line, = ax.plot(steps, mean, label=f"{name} (n={len(evals)})")
-            ax.fill_between(steps, mean - half, mean + half, alpha=0.2, color=line.get_color())
-    for ax, label in zip(axes, ("eval return", "eval lane metres per episode"), strict=True):
+            ax.plot(steps, mean, label=f"{name} (n={len(evals)})", color=f"C{i % 10}")
+            ax.fill_between(steps, mean - half, mean + half, alpha=0.2, color=f"C{i % 10}")
+    for ax, (_, label) in zip(axes, CURVE_KEYS, strict=True):
         ax.set_xlabel("environment steps")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
