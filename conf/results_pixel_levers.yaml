@@ -48,14 +48,18 @@ conclusions: |
   episode, net lane metres 8.0 / 4.4 / 3.9 (the DrQ row with beta 3: 28.1-28.3 net, laps in
   20 of 20).
 
-  **The reward pays for the circles.** Across the training-time evaluations the return rises
-  to the end (about -30 at 5,000 steps, 235 at 35,000) and so do the lane metres (1 to 22),
+  **The reward does not stop it.** Across the training-time evaluations the return rises to
+  the end (about -30 at 5,000 steps, 235 at 35,000) and so do the lane metres (1 to 22),
   while the net lane metres peak at 15,000 steps (7.0) and fall to 3.4 (curves.png, right).
   The v.d term and the progress term measure speed and progress along the lane the robot
   faces (the lane pose follows the heading, as in the paper and gym-duckietown), so each half
-  of a circle counts as driving along one of the two lanes; with a heavy lateral weight the
-  agents found circling near a lane centre to pay better than what it takes to drive the
-  curves. The same agents, unchanged, drive on other maps: on loop all 3 seeds lap in 5 of 5
+  of a circle counts as driving along one of the two lanes: a circle costs only its lateral
+  error. It is a local optimum, not the reward's best: the agents' return is 163 per
+  1000-step episode against the PD expert's 553 under the same reward (the table). Our
+  reading, not measured: a heavy lateral weight makes the curves, where a young policy's
+  lateral error is largest, cost more than circling near a lane centre, and the agents settled
+  there and did not leave it in 35,000 steps. The
+  same agents, unchanged, drive on other maps: on loop all 3 seeds lap in 5 of 5
   episodes (net 27.9 / 15.6 / 26.9 m; seed 1 still turns back), on town they lap in 80 / 40 /
   80 % of the episodes, on zigzag they circle (0 %). On town the PD expert also reads 20 %
   turned back: one of its 5 episodes has 0.1 m fewer net than lane metres, where the two
