@@ -67,6 +67,11 @@ class WeightedSum:
         self.terms = dict(terms)
         self.weights = {name: float(weights[name]) for name in self.terms}
 
+    @property
+    def needs(self) -> frozenset[str]:
+        """StepState fields that cost the env extra work and some term reads."""
+        return frozenset().union(*(getattr(t, "needs", ()) for t in self.terms.values()))
+
     def reset(self) -> None:
         for term in self.terms.values():
             term.reset()
@@ -135,6 +140,10 @@ class TerminalOverride:
         self.dense = dense
         self.outcomes = tuple(outcomes)
         self.terminal = terminal
+
+    @property
+    def needs(self) -> frozenset[str]:
+        return frozenset(getattr(self.dense, "needs", ()))
 
     def reset(self) -> None:
         self.dense.reset()

@@ -17,15 +17,30 @@ from rewards.base import Reward, TerminalOverride, WeightedSum
 from rewards.lane import lane_outcomes, lane_terms
 from rewards.state import StepState
 
+PROGRESS_DIRECTIONS = ("heading", "start")
+
 
 class LaneProgress:
-    """Metres travelled along the lane direction during this step (signed)."""
+    """Metres travelled along the lane direction during this step (signed).
+
+    direction="heading": along the lane the robot faces (StepState.progress; as v.d, each
+    half of a circle counts as driving along one of the two lanes). direction="start": along
+    the direction of travel the episode started in (StepState.directed_progress): a circle
+    earns nothing and a U-turn then driving on costs.
+    """
+
+    def __init__(self, direction: str = "heading") -> None:
+        if direction not in PROGRESS_DIRECTIONS:
+            raise ValueError(f"reward.progress_direction: {direction!r} is not one of "
+                             f"{PROGRESS_DIRECTIONS}")
+        self.direction = direction
+        self.needs = ("directed_progress",) if direction == "start" else ()
 
     def reset(self) -> None:
         pass
 
     def __call__(self, state: StepState) -> float:
-        return state.progress
+        return state.directed_progress if self.direction == "start" else state.progress
 
 
 class YawRate:
@@ -47,15 +62,19 @@ def progress_reward(
     off_road_value: float = -1000.0,
     collision_value: float = -1000.0,
     terminal: str = "replace",
+    progress_direction: str = "heading",
 ) -> Reward:
     """The lane reward plus progress_weight * (metres along the lane this step).
+
+    progress_direction="start" measures those metres along the episode's first direction of
+    travel (LaneProgress); with alpha=0 nothing in the reward then pays for circles.
 
     omega_weight > 0 adds -omega_weight * |omega| (rad/s): nothing else
     penalises a bang-bang zigzag, which drives as far as a smooth policy.
     Term keys: lane_speed, lane_dist, proximity, progress, turn, collision, off_road.
     """
     terms, weights = lane_terms(alpha, beta, gamma)
-    terms["progress"] = LaneProgress()
+    terms["progress"] = LaneProgress(progress_direction)
     weights["progress"] = progress_weight
     terms["turn"] = YawRate()
     weights["turn"] = -omega_weight

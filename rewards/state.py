@@ -45,7 +45,11 @@ class StepState:
     lane_speed: float = 0.0
     """Velocity projected on the lane tangent, m/s (v . d of the paper)."""
     progress: float = 0.0
-    """Metres travelled along the lane direction during this step."""
+    """Metres travelled along the lane direction during this step (the lane the robot faces)."""
+    directed_progress: float = 0.0
+    """Metres travelled along the direction of travel the episode started in (signed: a U-turn
+    then driving on is negative, circles cancel; driving.world.lanes.DirectionOfTravel). Only
+    computed where the reward asks for it (its `needs`), else 0."""
     tile: tuple[int, int] | None = None
     """(i, j) = (column, row) of the tile under the robot, None off the map."""
     new_tile: bool = False

@@ -275,6 +275,44 @@ def test_progress_reward_hand_worked():
     assert reward(lane_state(progress=-0.02)) == pytest.approx(-0.6)
 
 
+def test_progress_in_the_start_direction_pays_nothing_for_circles():
+    """progress_direction=start reads StepState.directed_progress, which the lane env computes
+    only when the reward needs it: on a circle the heading-following progress adds up to metres
+    of lane, the directed one to almost nothing; driving straight both agree."""
+    import gymnasium as gym
+    import numpy as np
+
+    import driving.envs  # noqa: F401
+
+    with pytest.raises(ValueError, match="reward.progress_direction: 'back'"):
+        progress_reward(progress_direction="back")
+    assert progress_reward().needs == frozenset()
+    directed = dict(alpha=0.0, beta=0.0, gamma=0.0, progress_weight=1.0, terminal="add",
+                    off_road_value=0.0, collision_value=0.0)
+    assert progress_reward(**directed, progress_direction="start").needs == {"directed_progress"}
+    earned = {}
+    for direction in ("heading", "start"):
+        env = gym.make("duckdrive/LaneFollowing-v0", map="large_loop", max_episode_steps=300,
+                       reward=progress_reward(**directed, progress_direction=direction))
+        g = env.unwrapped.geometry
+        (px, py), (tx, ty) = g.points[(4, 1)][0, 16], g.tangents[(4, 1)][0, 16]  # a straight tile
+        for name, action in (("circle", [0.25, 0.5]), ("straight", [0.5, 0.5])):
+            env.reset(seed=0, options={"pose": (float(px), float(py), math.atan2(ty, tx))})
+            total = 0.0
+            for _ in range(300 if name == "circle" else 60):
+                _, r, term, trunc, info = env.step(np.array(action, np.float32))
+                total += r
+                assert not term
+            earned[direction, name] = total
+            if direction == "heading":  # the default reward asks for no directed lookup
+                assert env.unwrapped._last.directed_progress == 0.0
+        env.close()
+    assert earned["heading", "circle"] > 2.0  # about 1.5 circles of 0.15 m radius
+    assert abs(earned["start", "circle"]) < 0.2 * earned["heading", "circle"]
+    assert earned["start", "straight"] == pytest.approx(earned["heading", "straight"], rel=1e-6)
+    assert earned["start", "straight"] > 0.5
+
+
 # --------------------------------------------------------------------------- goal (seed 000)
 
 

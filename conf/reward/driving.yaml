@@ -13,3 +13,7 @@ omega_weight: 0.0
 off_road_value: -10.0
 collision_value: -10.0
 terminal: add
+# heading: progress along the lane the robot faces (as v.d: each half of a circle counts);
+# start: along the episode's first direction of travel (a circle earns nothing, a U-turn costs).
+# Built and tested, not yet trained: with alpha=0 and progress_weight=30 nothing pays for circles.
+progress_direction: heading

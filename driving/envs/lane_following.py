@@ -40,7 +40,7 @@ from driving.sim.robot import (
 )
 from driving.sim.scene import RenderParams, Scene
 from driving.sim.topdown import TopDown
-from driving.world.lanes import LanePose, geometry
+from driving.world.lanes import DirectionOfTravel, LanePose, geometry
 from driving.world.map import Map, load_map
 from rewards.registry import make_reward
 from rewards.state import StepState
@@ -124,6 +124,7 @@ class LaneFollowingEnv(gym.Env):
         self.state = RobotState()
         self._steps = 0
         self._progress = 0.0
+        self._travel: DirectionOfTravel | None = None
         self._tile: tuple[int, int] | None = None
         self._trajectory: list[tuple[float, float]] = []
         self._last: StepState | None = None
@@ -277,6 +278,9 @@ class LaneFollowingEnv(gym.Env):
         self._tile = self.map.tile_at(x, y)
         self._trajectory = [(x, y)]
         self.reward.reset()
+        # only where a reward term reads it: one more lane-pose lookup per step
+        self._travel = (DirectionOfTravel(self.geometry, (x, y), heading)
+                        if "directed_progress" in getattr(self.reward, "needs", ()) else None)
         if self.randomize.enabled:  # after the pose: a seed starts where it did without randomisation
             self.scene.set_appearance(draw_appearance(self.randomize, self.np_random, self.map,
                                                       self.camera, len(self.map.objects)))
@@ -326,11 +330,13 @@ class LaneFollowingEnv(gym.Env):
         if lp is not None:
             progress = (x - x0) * lp.tangent[0] + (y - y0) * lp.tangent[1]
         self._progress += progress
+        directed = (self._travel.step((x0, y0), (x, y), self.state.heading)
+                    if self._travel is not None else 0.0)
         tile = self.map.tile_at(x, y)
         new_tile = tile != self._tile
         self._tile = tile
         state = self._make_state(lp, (wl, wr), tuple(float(a) for a in action), progress,
-                                 new_tile, collided, off_road)
+                                 new_tile, collided, off_road, directed)
         total, terms = self.reward.compute(state)
         self._last = state
         obs = self._observe()
@@ -341,7 +347,7 @@ class LaneFollowingEnv(gym.Env):
             self.scene.move(self.scene.object_ids[m.index], m.x, m.y, m.heading)
 
     def _make_state(self, lp: LanePose | None, wheels, action, progress, new_tile, collided,
-                    off_road) -> StepState:
+                    off_road, directed_progress: float = 0.0) -> StepState:
         s = self.state
         centres, radii = self._obj_centres, self._obj_radii
         if self.movers.movers:
@@ -355,7 +361,8 @@ class LaneFollowingEnv(gym.Env):
                         lane_speed=s.v * lp.dot_dir)
         return StepState(step=self._steps, dt=self.dt * self.frame_skip, x=s.x, y=s.y,
                          heading=s.heading, v=s.v, omega=s.omega, wheels=tuple(wheels),
-                         action=action, progress=progress, tile=self._tile, new_tile=new_tile,
+                         action=action, progress=progress, directed_progress=directed_progress,
+                         tile=self._tile, new_tile=new_tile,
                          collided=collided, off_road=off_road, proximity_penalty=prox,
                          max_steps=self._max_steps, **lane)
 

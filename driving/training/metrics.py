@@ -28,6 +28,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from driving.world.lanes import DirectionOfTravel
+
 EVAL_SEED_OFFSET = 10_000
 """A run with seed s evaluates on starts drawn from seed s + EVAL_SEED_OFFSET (eval.seed=null)."""
 
@@ -123,31 +125,15 @@ class LaneMetrics:
         self.lateral, self.heading, self.omega = [], [], []
         self.lane_m = self.path_m = self.centred_m = self.directed_m = 0.0
         self.laps = self.off_lane = self.steps = 0
-        self.geometry = env.unwrapped.geometry
-        self.ref = self._direction(self.start_xy, float(info.get("heading", 0.0)))
-
-    def _direction(self, xy, heading: float) -> float | None:
-        """The lane direction (radians) at xy of the path best aligned with `heading`."""
-        lp = self.geometry.lane_pose(xy, heading)
-        return None if lp is None else math.atan2(lp.tangent[1], lp.tangent[0])
-
-    def _directed_step(self, xy: np.ndarray, heading: float) -> None:
-        """Progress along the start's direction of travel: the lane that continues the last
-        step's lane direction, whatever way the robot faces."""
-        if self.ref is None:  # started off the lane: the direction of the first lane reached
-            self.ref = self._direction(xy, heading)
-            return
-        lp = self.geometry.lane_pose(xy, self.ref)
-        if lp is not None:
-            self.directed_m += float(np.dot(xy - self.prev_xy, lp.tangent))
-            self.ref = math.atan2(lp.tangent[1], lp.tangent[0])
+        self.travel = DirectionOfTravel(env.unwrapped.geometry, self.start_xy,
+                                        float(info.get("heading", 0.0)))
 
     def step(self, env: Any, info: dict) -> None:
         self.steps += 1
         self.lane_m += float(info["progress"])
         xy = np.array([info["x"], info["y"]])
         self.path_m += float(np.linalg.norm(xy - self.prev_xy))
-        self._directed_step(xy, float(info.get("heading", 0.0)))
+        self.directed_m += self.travel.step(self.prev_xy, xy, float(info.get("heading", 0.0)))
         self.prev_xy = xy
         self.omega.append(abs(float(info["omega"])))
         if info["on_lane"]:

@@ -217,3 +217,35 @@ def geometry(map_: Map) -> LaneGeometry:
 def lane_pose(map_: Map, xy, heading: float) -> LanePose | None:
     """Signed distance to the right-lane centre, alignment and tile; None off the drivable area."""
     return geometry(map_).lane_pose(xy, heading)
+
+
+class DirectionOfTravel:
+    """Progress along the lane path that continues a direction of travel fixed at the start,
+    whatever way the robot faces.
+
+    The lane pose follows the heading: of a tile's two lanes it takes the one the robot faces,
+    so a robot driving circles makes progress along one lane or the other in both halves of
+    each circle. Here the lane is looked up with the lane direction of the previous step
+    instead, so the two halves cancel, and a U-turn followed by driving the other way counts
+    as negative progress. Started off the lane, the direction is that of the first lane
+    reached. One lane-pose lookup per step (about 40 us here).
+    """
+
+    def __init__(self, geometry: LaneGeometry, xy, heading: float) -> None:
+        self.geometry = geometry
+        self.ref = self._direction(xy, heading)
+
+    def _direction(self, xy, heading: float) -> float | None:
+        lp = self.geometry.lane_pose(xy, heading)
+        return None if lp is None else math.atan2(lp.tangent[1], lp.tangent[0])
+
+    def step(self, prev_xy, xy, heading: float) -> float:
+        """Metres from prev_xy to xy along the direction of travel (signed)."""
+        if self.ref is None:
+            self.ref = self._direction(xy, heading)
+            return 0.0
+        lp = self.geometry.lane_pose(xy, self.ref)
+        if lp is None:
+            return 0.0
+        self.ref = math.atan2(lp.tangent[1], lp.tangent[0])
+        return float((xy[0] - prev_xy[0]) * lp.tangent[0] + (xy[1] - prev_xy[1]) * lp.tangent[1])
