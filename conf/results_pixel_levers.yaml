@@ -68,7 +68,9 @@ conclusions: |
 
   So the DrQ recipe keeps beta 3. The lever these runs point to is a reward that measures
   progress in the direction of travel the episode started in (as the net lane metres do),
-  which pays nothing for a circle and costs for a U-turn; it is not built yet. Not run: the
+  which pays nothing for a circle and costs for a U-turn: built since (`reward.progress_direction=start`
+  with `reward.alpha=0 reward.progress_weight=30`, tested on scripted circles), not yet
+  trained to a result here. Not run: the
   frame-stack lever (`obs.frame_stack=3`; one seed reached 30,000 steps without a lap in the
   last session, its run folder was lost with the machine) and the other seeds of it.
 hydra:
