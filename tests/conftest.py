@@ -1,9 +1,9 @@
 """Every test composes configs with the typed schema registered (scripts import it too)."""
 
-import driving.training.schema  # noqa: F401
-
 import pytest
 import torch
+
+import driving.training.schema  # noqa: F401
 
 
 @pytest.fixture(autouse=True)
