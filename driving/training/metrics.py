@@ -104,7 +104,8 @@ class LaneMetrics:
 
     criterion = "clean_lane_distance_m"
     KEYS = ("success", "lane_distance_m", "clean_lane_distance_m", "centred_lane_distance_m",
-            "net_lane_distance_m", "clean_net_lane_distance_m", "path_length_m", "tiles_visited", "laps", "mean_abs_lateral_m",
+            "net_lane_distance_m", "clean_net_lane_distance_m", "path_length_m", "tiles_visited",
+            "laps", "mean_abs_lateral_m",
             "median_abs_lateral_m", "mean_abs_heading_rad", "median_abs_heading_rad",
             "off_lane_steps", "collided", "off_road", "mean_abs_omega",
             "net_displacement_per_step_m", "survival_time_s")
