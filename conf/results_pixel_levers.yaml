@@ -55,8 +55,8 @@ conclusions: |
   faces (the lane pose follows the heading, as in the paper and gym-duckietown), so each half
   of a circle counts as driving along one of the two lanes: a circle costs only its lateral
   error. It is a local optimum, not the reward's best: the agents' return is 163 per
-  1000-step episode against the PD expert's 553 under the same reward (the table). Our
-  reading, not measured: a heavy lateral weight makes the curves, where a young policy's
+  1000-step episode against the PD expert's 548 under the same reward (the expert rows drive
+  the first row's env under its reward). Our reading, not measured: a heavy lateral weight makes the curves, where a young policy's
   lateral error is largest, cost more than circling near a lane centre, and the agents settled
   there and did not leave it in 35,000 steps. The
   same agents, unchanged, drive on other maps: on loop all 3 seeds lap in 5 of 5

@@ -12,6 +12,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from driving.analysis.results import (
+    _expert_env,
     ablation_table,
     first_step,
     grid_table,
@@ -102,6 +103,12 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
 
     assert rows_of(again) == rows_of(text) and len(rows_of(text)) == 4
     assert "![tiny state]" not in again  # no checkpoint to draw the GIF from, none drawn before
+    # The PD expert row drives the first run's env under that run's reward (its return then
+    # compares with the row's), read from the checkpoint or from the archived evaluation.
+    cached = json.loads((kept / "report_eval_own.json").read_text())
+    env_cfg, reward_cfg = _expert_env({"r": [tmp_path / "moved" / "tiny_s0"]}, {})
+    assert reward_cfg["_target_"] == "rewards.progress.progress_reward" and reward_cfg["terminal"] == "add"
+    assert _expert_env({"r": [kept]}, {"r": [cached]}) == (env_cfg, reward_cfg)
     with pytest.raises(ValueError, match="tiny_s0 is only archived"):
         write_report(tmp_path / "runs", tmp_path / "out", rows, {**protocol, "episodes": 3}, [], [],
                      False, "t", "")

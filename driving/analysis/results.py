@@ -112,6 +112,7 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
         env.close()
     result = {"protocol": protocol, "identity": identity, "checkpoint": policy.checkpoint.name,
               "step": policy.step, "env": json.loads(json.dumps(policy.config["env"], default=str)),
+              "reward": json.loads(json.dumps(policy.config.get("reward"), default=str)),
               "train_steps": trained_steps(run), "wall_min": wall_minutes(run),
               "summary": summary, "episodes": records}
     write_text(cache, json.dumps(result, indent=1, default=float))
@@ -135,10 +136,12 @@ def _archived_eval(run: Path, cache: Path, protocol: dict, require: tuple[str, .
     return saved
 
 
-def evaluate_expert(env_cfg: dict, protocol: dict, map_name: str | None = None) -> dict[str, Any]:
+def evaluate_expert(env_cfg: dict, protocol: dict, map_name: str | None = None,
+                    reward_cfg: dict | None = None) -> dict[str, Any]:
+    """The PD lane follower on env_cfg under reward_cfg (None: the env's default reward)."""
     env_cfg = {**env_cfg, "max_episode_steps": protocol["max_episode_steps"],
                "kwargs": {**env_cfg.get("kwargs", {}), **({"map": map_name} if map_name else {})}}
-    env = make_env(env_cfg, None, {"kind": "state"})
+    env = make_env(env_cfg, reward_cfg, {"kind": "state"})
     try:
         summary, records = evaluate(env, ExpertPolicy(env, LaneFollowingController(speed=0.5)),
                                     protocol["episodes"], protocol["seed"])
@@ -383,8 +386,8 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
                                 f"or in {archive}")
     results = {name: [evaluate_run(r, protocol, require=require) for r in runs]
                for name, runs in rows.items()}
-    env_cfg = _expert_env(rows, results)
-    results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol)]
+    env_cfg, reward_cfg = _expert_env(rows, results)
+    results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol, reward_cfg=reward_cfg)]
     curves(rows, out / "curves.png")
     glance = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
               "interval, each seed in brackets) and net lane metres (in the start's "
@@ -403,7 +406,7 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
         for map_name in maps:
             gen = {name: [evaluate_run(r, away, map_name, require=require) for r in rows[name]]
                    for name in generalise if name in rows}
-            gen["PD expert (reference)"] = [evaluate_expert(env_cfg, away, map_name)]
+            gen["PD expert (reference)"] = [evaluate_expert(env_cfg, away, map_name, reward_cfg)]
             parts += [f"### {map_name}", table(gen)]
     if appearance and appearance.get("rows"):
         parts += _appearance_section(runs_root, appearance, protocol, require, archive)
@@ -435,17 +438,21 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
 
 
-def _expert_env(rows: dict[str, list[Path]], results: dict[str, list[dict]]) -> dict:
-    """The env config of the first row's first run (the PD expert row is driven on it): from
-    its checkpoint, or from its archived evaluation."""
+def _expert_env(rows: dict[str, list[Path]], results: dict[str, list[dict]]) -> tuple[dict, dict | None]:
+    """The env and reward config of the first row's first run (the PD expert row is driven on
+    that env under that reward, so its return compares with the first row's): from its
+    checkpoint, or from its archived evaluation (reward None in one written before the reward
+    was kept: the env's default reward)."""
     name, runs = next(iter(rows.items()))
     if not is_archived(runs[0]):
-        return json.loads(json.dumps(load_policy(resolve_checkpoint(runs[0])).config["env"]))
+        config = load_policy(resolve_checkpoint(runs[0])).config
+        return (json.loads(json.dumps(config["env"], default=str)),
+                json.loads(json.dumps(config.get("reward"), default=str)))
     env = results[name][0].get("env")
     if env is None:
         raise ValueError(f"{runs[0]}: an archived evaluation without the env config (written "
                          "before it was kept): the PD expert row needs the run folder")
-    return env
+    return env, results[name][0].get("reward")
 
 
 def _appearance_section(runs_root: Path, appearance: dict, protocol: dict,
