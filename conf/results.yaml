@@ -16,7 +16,10 @@ notes: |
   The run folders of the rows below were on a machine that has since been reset (2026-12-16),
   before the report kept an archive: regenerating this report needs them retrained by the
   commands below. From then on the report archives each run's evaluations and curves beside
-  it (`data/<run>/`), and reads a run folder that is gone from there.
+  it (`data/<run>/`), and reads a run folder that is gone from there. The PD expert rows
+  below were driven under the env's default reward (the paper's lane reward, its -1000
+  ending replacing the step), so their return column does not compare with the rows'; the
+  report now drives them under the first row's reward.
 
   How each row was made (seeds s = 0, 1, 2; `hydra.run.dir=RUNS/<row>_s<s> logger=none`):
 
