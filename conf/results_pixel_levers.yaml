@@ -69,8 +69,20 @@ conclusions: |
   So the DrQ recipe keeps beta 3. The lever these runs point to is a reward that measures
   progress in the direction of travel the episode started in (as the net lane metres do),
   which pays nothing for a circle and costs for a U-turn: built since (`reward.progress_direction=start`
-  with `reward.alpha=0 reward.progress_weight=30`, tested on scripted circles), not yet
-  trained to a result here. Not run: the
+  with `reward.alpha=0 reward.progress_weight=30`, tested on scripted circles). A first look,
+  not a row of this report (one seed, training-time evaluations of 5 episodes; the run was
+  ended with the session at about 21,000 steps, and its folder lost with the machine):
+
+  ```bash
+  python scripts/train.py +recipe=pixels_drq reward.beta=15 reward.alpha=0 reward.progress_weight=30 \
+      reward.progress_direction=start train.total_steps=35000 seed=0   # pixels_drq_b15dir_s0
+  ```
+
+  it lapped in 5 of 5 episodes at 15,000 and at 20,000 steps (28.7 and 28.8 lane metres, the
+  same net: no circle, no U-turn; |lateral| 1.5-1.6 cm, |omega| 0.64-0.69 rad/s), where the
+  three beta-15 runs above circled from 10,000-15,000 steps on; at 5,000 and 10,000 steps it
+  left the road. A second seed had not reached its 15,000-step evaluation (5,000 and 10,000:
+  off the road, as seed 0). Not run: the
   frame-stack lever (`obs.frame_stack=3`; one seed reached 30,000 steps without a lap in the
   last session, its run folder was lost with the machine) and the other seeds of it.
 hydra:
