@@ -70,8 +70,9 @@ conclusions: |
   progress in the direction of travel the episode started in (as the net lane metres do),
   which pays nothing for a circle and costs for a U-turn: built since (`reward.progress_direction=start`
   with `reward.alpha=0 reward.progress_weight=30`, tested on scripted circles). A first look,
-  not a row of this report (one seed, training-time evaluations of 5 episodes; the run was
-  ended with the session at about 21,000 steps, and its folder lost with the machine):
+  not a row of this report (one seed, training-time evaluations of 5 episodes, the last read
+  at 20,000 steps; the run was still going when the session ended, which ends it and loses its
+  folder with the machine):
 
   ```bash
   python scripts/train.py +recipe=pixels_drq reward.beta=15 reward.alpha=0 reward.progress_weight=30 \
