@@ -70,8 +70,8 @@ conclusions: |
   progress in the direction of travel the episode started in (as the net lane metres do),
   which pays nothing for a circle and costs for a U-turn: built since (`reward.progress_direction=start`
   with `reward.alpha=0 reward.progress_weight=30`, tested on scripted circles). A first look,
-  not a row of this report (one seed, training-time evaluations of 5 episodes, the last read
-  at 20,000 steps; the run was still going when the session ended, which ends it and loses its
+  not a row of this report (training-time evaluations of 5 episodes, the last read at 25,000
+  steps; the run was still going when the session ended, which ends it and loses its
   folder with the machine):
 
   ```bash
@@ -79,11 +79,11 @@ conclusions: |
       reward.progress_direction=start train.total_steps=35000 seed=0   # pixels_drq_b15dir_s0
   ```
 
-  it lapped in 5 of 5 episodes at 15,000 and at 20,000 steps (28.7 and 28.8 lane metres, the
-  same net: no circle, no U-turn; |lateral| 1.5-1.6 cm, |omega| 0.64-0.69 rad/s), where the
-  three beta-15 runs above circled from 10,000-15,000 steps on; at 5,000 and 10,000 steps it
-  left the road. A second seed had not reached its 15,000-step evaluation (5,000 and 10,000:
-  off the road, as seed 0). Not run: the
+  seed 0 lapped in 5 of 5 episodes at 15,000, 20,000 and 25,000 steps (28.7, 28.8 and 28.0
+  lane metres, the same net: no circle, no U-turn; |lateral| 1.5-2.0 cm, |omega| 0.64-0.74
+  rad/s), where the three beta-15 runs above circled from 10,000-15,000 steps on; at 5,000
+  and 10,000 steps it left the road. Seed 1 (the same command, seed=1) still left the road
+  0.6-0.7 m in at 5,000, 10,000 and 15,000 steps. One seed in two, so far. Not run: the
   frame-stack lever (`obs.frame_stack=3`; one seed reached 30,000 steps without a lap in the
   last session, its run folder was lost with the machine) and the other seeds of it.
 hydra:
