@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from driving.analysis.report import find_runs, smooth, write_report
+from driving.analysis.report import find_runs, smooth, wall_minutes, write_report
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -44,6 +44,25 @@ def test_report_rows_and_diffs(tmp_path):
     assert "`reward.beta=10`" in text  # shared settings listed once
     assert "| `algo=td3` | 0 | 3000 |" in text and "| 20 | 3.5 | 1 |" in text
     assert (tmp_path / "out" / "eval_reward.png").stat().st_size > 1000
+
+
+def test_wall_time_leaves_out_the_pause_before_a_resume(tmp_path):
+    """Two training processes in one log (stopped at 10:30, resumed at 11:00): 30 + 20 minutes,
+    not the 80 from the first line to the last."""
+    log = [
+        "[2026-12-16 10:00:00,000][driving.training.replay][INFO] - replay: 10 slots of (3,) float32 need 0.00 GB",
+        "[2026-12-16 10:30:00,000][driving.training.workspace][INFO] - checkpoint at step 5",
+        "not a stamped line",
+        "[2026-12-16 11:00:00,000][driving.training.replay][INFO] - replay: 10 slots of (3,) float32 need 0.00 GB",
+        "[2026-12-16 11:00:05,000][driving.training.workspace][INFO] - resumed latest.pt at step 5",
+        "[2026-12-16 11:20:00,000][driving.training.workspace][INFO] - checkpoint at step 10",
+    ]
+    (tmp_path / "train.log").write_text("\n".join(log) + "\n")
+    assert wall_minutes(tmp_path) == pytest.approx(50.0)
+    (tmp_path / "train.log").write_text("\n".join(log[:2]) + "\n")
+    assert wall_minutes(tmp_path) == pytest.approx(30.0)
+    (tmp_path / "train.log").write_text("no stamps\n")
+    assert np.isnan(wall_minutes(tmp_path))
 
 
 def test_bad_log_line_names_the_file(tmp_path):

@@ -44,19 +44,30 @@ class Run:
 
 
 def wall_minutes(run: Path) -> float:
-    """Training wall time from the run's own log (first to last timestamped line): file times
-    break on copies and resumes. Minutes; NaN without a log."""
+    """Training wall time from the run's own log: file times break on copies and resumes. The
+    log is cut into one segment per training process (each starts by allocating its replay
+    buffer, `replay: N slots of ...`), and the segments' spans (first to last timestamped line)
+    are added up, so the pause between a stopped run and its `train.resume=true` is not counted
+    (nor the minutes the stopped process ran after its last logged line). Minutes; NaN without
+    a log."""
     from datetime import datetime
 
-    stamps = []
+    spans: list[list] = []
     for log_file in run.glob("*.log"):
+        first = True
         for line in log_file.read_text().splitlines():
-            if line.startswith("[") and len(line) > 24:
-                try:
-                    stamps.append(datetime.strptime(line[1:24], "%Y-%m-%d %H:%M:%S,%f"))
-                except ValueError:
-                    continue
-    return (max(stamps) - min(stamps)).total_seconds() / 60 if len(stamps) > 1 else math.nan
+            if not (line.startswith("[") and len(line) > 24):
+                continue
+            try:
+                stamp = datetime.strptime(line[1:24], "%Y-%m-%d %H:%M:%S,%f")
+            except ValueError:
+                continue
+            if first or ("- replay: " in line and " slots of " in line):
+                spans.append([stamp, stamp])
+                first = False
+            spans[-1][1] = stamp
+    total = sum((end - start).total_seconds() for start, end in spans)
+    return total / 60 if total > 0 else math.nan
 
 
 def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
