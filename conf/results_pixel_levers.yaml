@@ -21,7 +21,20 @@ notes: |
 
   ```bash
   python scripts/train.py +recipe=pixels_drq reward.beta=15 train.total_steps=35000 seed=$s   # pixels_drq_b15_s$s
+  python scripts/train.py +recipe=pixels_drq reward.beta=15 reward.alpha=0 reward.progress_weight=30 \
+      reward.progress_direction=start train.total_steps=35000 seed=$s                        # pixels_drq_b15dir_s$s
+  python scripts/train.py +recipe=pixels_drq reward.alpha=0 reward.progress_weight=30 \
+      reward.progress_direction=start train.total_steps=35000 seed=0                         # pixels_drq_b3dir_s0
   ```
+
+  The directed-progress rows (`reward.progress_direction=start`: progress measured along the
+  episode's first direction of travel, `reward.alpha=0`: no v.d term) were trained from a
+  frozen tree at d7fb5d4. pixels_drq_b15dir_s0 and _s1 were stopped at their 25,000- and
+  15,000-step checkpoints when a session ended and continued from them with
+  `train.resume=true` (replay saved); their wall minutes add up the two training processes
+  and leave out the pause. The beta-3 directed row has one seed: its seed 1 drove the same
+  dead-straight line off the road at its 5,000-step evaluation as seed 0 did at 5,000-15,000,
+  and was stopped at about 6,000 steps to give its core to the expert warm-up run (conclusions).
 refresh_missing_metrics: false
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
@@ -30,10 +43,14 @@ protocol:  # the protocol of docs/results/learning (conf/results.yaml)
   max_episode_steps: 1000
 rows:
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)": [pixels_drq_b15_s0, pixels_drq_b15_s1, pixels_drq_b15_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)": [pixels_drq_b15dir_s0, pixels_drq_b15dir_s1, pixels_drq_b15dir_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)": [pixels_drq_b3dir_s0]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
-  rows: ["Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)"]
+  rows: ["Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)",
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)",
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)"]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
@@ -68,24 +85,53 @@ conclusions: |
 
   So the DrQ recipe keeps beta 3. The lever these runs point to is a reward that measures
   progress in the direction of travel the episode started in (as the net lane metres do),
-  which pays nothing for a circle and costs for a U-turn: built since (`reward.progress_direction=start`
-  with `reward.alpha=0 reward.progress_weight=30`, tested on scripted circles). A first look,
-  not a row of this report (training-time evaluations of 5 episodes, the last read at 25,000
-  steps; the run was still going when the session ended, which ends it and loses its
-  folder with the machine):
+  which pays nothing for a circle and costs for a U-turn: `reward.progress_direction=start`
+  with `reward.alpha=0 reward.progress_weight=30` (the next two rows).
 
-  ```bash
-  python scripts/train.py +recipe=pixels_drq reward.beta=15 reward.alpha=0 reward.progress_weight=30 \
-      reward.progress_direction=start train.total_steps=35000 seed=0   # pixels_drq_b15dir_s0
-  ```
+  **Directed progress with beta 15: one seed in three, and it drives the best laps here.**
+  Seed 0 laps in 20 of 20 seeded episodes (best.pt at 20,000 steps; every training-time
+  evaluation from 15,000 to 35,000 steps lapped 5 of 5), 28.6 lane metres with the net
+  equal: it drives the way it starts from the 8 clockwise starts too (turned back 0 %, where
+  the DrQ recipe with beta 3 turns around in all 8), at 1.6 cm |lateral| and 0.69 rad/s.
+  Seeds 1 and 2 never lap: their best.pt (5,000 and 10,000 steps) leaves the road after
+  0.7 and 7.3 m. Why, from the reward terms of their evaluations: with no v.d term a step
+  earns only its progress (30 x about 0.027 m = 0.73-0.86 per step) and costs 15 |l|, which is
+  more than that above about 5 cm of lateral error (seed 1's episodes: -1.15 per step against
+  +0.73, at 7.7 cm). Until a policy keeps within about 5 cm, every step it drives costs
+  reward, and ending the episode (the recipe's -10) is the better deal: seed 2 drove 7.3 m
+  in 265 steps at 10,000 steps (return -220) and then learned to leave the road within about
+  a second (returns -8 to -22 from 15,000 to 35,000 steps); seed 1 did so from the start.
+  Seed 0 made the same turn at 5,000-10,000 steps (0.8-0.9 m), but at 15,000 it was centred
+  (1.5 cm: -0.24 per step against +0.86) and stayed. So the lever is right about circles and
+  U-turns and wrong about its scale: a step reward that is negative for a young driver pays
+  it to die. Its generalisation is weaker than the heading-reward rows': seed 0 laps loop
+  in 5 of 5 episodes but leaves the road on town within 1.4 m (0 %) and on zigzag (0 %);
+  seed 2's 10,000-step policy laps loop (100 %) and town in 60 %.
 
-  seed 0 lapped in 5 of 5 episodes at 15,000, 20,000 and 25,000 steps (28.7, 28.8 and 28.0
-  lane metres, the same net: no circle, no U-turn; |lateral| 1.5-2.0 cm, |omega| 0.64-0.74
-  rad/s), where the three beta-15 runs above circled from 10,000-15,000 steps on; at 5,000
-  and 10,000 steps it left the road. Seed 1 (the same command, seed=1) still left the road
-  0.6-0.7 m in at 5,000, 10,000 and 15,000 steps. One seed in two, so far. Not run: the
-  frame-stack lever (`obs.frame_stack=3`; one seed reached 30,000 steps without a lap in the
-  last session, its run folder was lost with the machine) and the other seeds of it.
+  **The expert warm-up does not get it out.** One first look, not a row: the same command
+  as seed 1 with `train.warmup.policy=expert` (the PD expert with noise drives the 1,000
+  warm-up steps; `# pixels_drq_b15dir_exp_s1`). At 5,000 steps it drove 5.8 m in 593 steps
+  (return -382, 5.2 cm |lateral|), seed 1 without it 0.7 m; at 10,000 and 15,000 steps it
+  left the road after 0.5 and 0.4 m (returns -17): the same lesson, a little later.
+  At 20,000 steps it left after 0.15 m (11 steps, return -15); it was stopped there (about
+  20,500 steps) to leave the cores to this report.
+
+  **Directed progress with beta 3: the dead-straight line.** Every step pays now (30 x 0.027
+  against 3 |l|), but seed 0 drives both wheels at one command (|omega| 0) from every start,
+  0.87 m straight off the road in 32 steps (return 4.7), at every training-time evaluation
+  from 5,000 to 35,000 steps: the same saturated corner two of the three DrQ tile-penalty
+  seeds of docs/results/learning fell into (our reading, not measured: there the gradient
+  through the actor's tanh vanishes, so nothing pulls it out). Its seed 1 drove the same line at 5,000 steps (stopped there, notes).
+  Under the protocol (best.pt at 5,000 steps: every evaluation read the same, and the first
+  is kept) it drives 0.86 m in every episode, and 0.7-1.5 m on zigzag, loop and town.
+
+  So neither directed-progress row is a recipe: the DrQ recipe keeps the heading reward with
+  beta 3 (laps in 20 of 20 in 3 of 3 seeds, turning around in its 8 clockwise starts). What
+  these rows point to, not run: a progress weight that keeps the step reward positive at the
+  lateral errors of a young policy (with beta 15, above 45 for 8 cm at 0.027 m per step:
+  15 x 0.08 / 0.027), or the heading term back at a small weight. Not run either: the frame-stack lever
+  (`obs.frame_stack=3`; one seed reached 30,000 steps without a lap two sessions ago, its run
+  folder was lost with that machine) and its other seeds.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}

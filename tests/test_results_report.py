@@ -54,6 +54,15 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     before = cache.stat().st_mtime_ns
     write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
     assert cache.stat().st_mtime_ns == before  # read, not rerun
+    # A cache written before the env and reward configs were kept gets them back from the
+    # checkpoint (an archived run's PD expert row needs them), its numbers untouched.
+    saved = json.loads(cache.read_text())
+    kept_configs = {key: saved.pop(key) for key in ("env", "reward")}
+    cache.write_text(json.dumps(saved))
+    write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
+    backfilled = json.loads(cache.read_text())
+    assert {key: backfilled[key] for key in kept_configs} == kept_configs
+    assert backfilled["summary"] == saved["summary"] and backfilled["episodes"] == saved["episodes"]
     # A cache written before a metric existed: its cell reads "-" until asked to refresh.
     saved = json.loads(cache.read_text())
     del saved["summary"]["net_lane_distance_m"]

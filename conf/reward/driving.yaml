@@ -15,5 +15,7 @@ collision_value: -10.0
 terminal: add
 # heading: progress along the lane the robot faces (as v.d: each half of a circle counts);
 # start: along the episode's first direction of travel (a circle earns nothing, a U-turn costs).
-# Built and tested, not yet trained: with alpha=0 and progress_weight=30 nothing pays for circles.
+# With alpha=0 and progress_weight=30 nothing pays for circles; on DrQ pixels (3 seeds,
+# docs/results/pixel_levers) one seed in three lapped, the others learned to leave the road:
+# with beta 15 a step at more than about 5 cm of lateral error then costs more than it earns.
 progress_direction: heading

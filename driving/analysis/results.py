@@ -102,6 +102,9 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
         saved = json.loads(cache.read_text())
         if (saved.get("protocol") == protocol and saved.get("identity", identity) == identity
                 and set(require) <= set(saved.get("summary", {}))):
+            if "env" not in saved or "reward" not in saved:  # written before they were kept:
+                saved.update(_configs(load_policy(path).config))  # the archive needs them
+                write_text(cache, json.dumps(saved, indent=1, default=float))
             return saved
     policy = load_policy(path)
     env = policy.make_env(None, protocol["max_episode_steps"], **(env_kwargs or {}),
@@ -111,12 +114,15 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
     finally:
         env.close()
     result = {"protocol": protocol, "identity": identity, "checkpoint": policy.checkpoint.name,
-              "step": policy.step, "env": json.loads(json.dumps(policy.config["env"], default=str)),
-              "reward": json.loads(json.dumps(policy.config.get("reward"), default=str)),
-              "train_steps": trained_steps(run), "wall_min": wall_minutes(run),
-              "summary": summary, "episodes": records}
+              "step": policy.step, **_configs(policy.config), "train_steps": trained_steps(run),
+              "wall_min": wall_minutes(run), "summary": summary, "episodes": records}
     write_text(cache, json.dumps(result, indent=1, default=float))
     return result
+
+
+def _configs(config: dict) -> dict[str, Any]:
+    """A checkpoint's env and reward configs as plain JSON (what the caches keep)."""
+    return {key: json.loads(json.dumps(config.get(key), default=str)) for key in ("env", "reward")}
 
 
 def _archived_eval(run: Path, cache: Path, protocol: dict, require: tuple[str, ...]) -> dict[str, Any]:
@@ -445,9 +451,8 @@ def _expert_env(rows: dict[str, list[Path]], results: dict[str, list[dict]]) -> 
     was kept: the env's default reward)."""
     name, runs = next(iter(rows.items()))
     if not is_archived(runs[0]):
-        config = load_policy(resolve_checkpoint(runs[0])).config
-        return (json.loads(json.dumps(config["env"], default=str)),
-                json.loads(json.dumps(config.get("reward"), default=str)))
+        configs = _configs(load_policy(resolve_checkpoint(runs[0])).config)
+        return configs["env"], configs["reward"]
     env = results[name][0].get("env")
     if env is None:
         raise ValueError(f"{runs[0]}: an archived evaluation without the env config (written "
