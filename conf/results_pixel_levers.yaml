@@ -125,13 +125,22 @@ conclusions: |
   Under the protocol (best.pt at 5,000 steps: every evaluation read the same, and the first
   is kept) it drives 0.86 m in every episode, and 0.7-1.5 m on zigzag, loop and town.
 
-  So neither directed-progress row is a recipe: the DrQ recipe keeps the heading reward with
-  beta 3 (laps in 20 of 20 in 3 of 3 seeds, turning around in its 8 clockwise starts). What
-  these rows point to, not run: a progress weight that keeps the step reward positive at the
-  lateral errors of a young policy (with beta 15, above 45 for 8 cm at 0.027 m per step:
-  15 x 0.08 / 0.027), or the heading term back at a small weight. Not run either: the frame-stack lever
-  (`obs.frame_stack=3`; one seed reached 30,000 steps without a lap two sessions ago, its run
-  folder was lost with that machine) and its other seeds.
+  **A larger progress weight: the straight line again.** A first look, not a row: the beta-15
+  directed command with `reward.progress_weight=60` (a step then pays at the lateral errors
+  seeds 1 and 2 drove at: 60 x 0.027 = 1.6 against 15 x 0.077 = 1.15), seeds 1 and 2
+  (`# pixels_drq_b15dir_pw60_s$s`, from the same frozen tree, two at a time, stopped at about
+  16,000 steps before the session's end). At 5,000, 10,000 and 15,000 steps both drive the beta-3 row's dead-straight
+  line (|omega| 0, 0.87 m off the road, return -0.9): with a step that pays, the actor sits at
+  full speed in the tanh's corner instead of learning to die. Of the eight directed-progress
+  runs started here (rows and first looks) one laps; the heading-reward DrQ recipe laps in
+  3 of 3 seeds.
+
+  So no directed-progress setting here is a recipe: the DrQ recipe keeps the heading reward
+  with beta 3 (laps in 20 of 20 in 3 of 3 seeds, turning around in its 8 clockwise starts).
+  Left to try: the heading term back at a small weight beside the directed progress, or
+  something against the saturated corner (a penalty on the actor's pre-tanh output). Not run either: the frame-stack lever (`obs.frame_stack=3`; one seed
+  reached 30,000 steps without a lap two sessions ago, its run folder was lost with that
+  machine) and its other seeds.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
