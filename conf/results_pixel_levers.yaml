@@ -130,8 +130,8 @@ conclusions: |
   seeds 1 and 2 drove at: 60 x 0.027 = 1.6 against 15 x 0.077 = 1.15), seeds 1 and 2
   (`# pixels_drq_b15dir_pw60_s$s`, from the same frozen tree, two at a time, stopped at about
   16,000 steps before the session's end). At 5,000, 10,000 and 15,000 steps both drive the beta-3 row's dead-straight
-  line (|omega| 0, 0.87 m off the road, return -0.9): with a step that pays, the actor sits at
-  full speed in the tanh's corner instead of learning to die. Of the eight directed-progress
+  line (|omega| 0: both wheels at one command, 0.87 m off the road in 32 steps, return -0.9):
+  with a step that pays, the actor sits in a corner of its tanh instead of learning to die. Of the eight directed-progress
   runs started here (rows and first looks) one laps; the heading-reward DrQ recipe laps in
   3 of 3 seeds.
 
