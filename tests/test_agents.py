@@ -286,3 +286,33 @@ def test_augmented_pixel_update_runs_and_vectors_refuse_it():
     assert all(np.isfinite(v) for v in agent.update(batch).values())
     with pytest.raises(ValueError, match="random shifts are for image observations"):
         TD3Agent((10,), "vector", [-1.0, -1.0], [1.0, 1.0], augment_shift=4)
+
+
+@pytest.mark.parametrize("penalty", [0.0, 0.5])
+def test_preact_penalty_pulls_a_saturated_actor_off_the_tanh_corner(penalty):
+    # An actor pushed into the tanh's flat corner (last bias 6: tanh 0.99999) hardly moves
+    # under the critic's gradient alone; the pre-tanh penalty brings it back.
+    agent = DDPGAgent((3,), "vector", [-1.0, -1.0], [1.0, 1.0], actor_lr=1e-2,
+                      critic_lr=0.0, preact_penalty=penalty)
+    with torch.no_grad():
+        agent.actor.head[-1].bias.fill_(6.0)
+    batch = random_batch((3,), size=32)
+    first = agent.update(batch)
+    assert first["actor_saturated"] == 1.0
+    for _ in range(200):
+        last = agent.update(batch)
+    preact = agent.actor.preact(torch.as_tensor(batch.obs)).abs().mean().item()
+    if penalty:
+        assert last["actor_saturated"] < 0.1 and preact < 3.0
+    else:
+        assert last["actor_saturated"] == 1.0 and preact > 5.0
+
+
+def test_preact_penalty_must_not_be_negative():
+    from omegaconf import OmegaConf
+
+    from driving.training.schema import validate
+    cfg = OmegaConf.create({"algo": {"preact_penalty": -1.0, "discount": 0.99, "tau": 0.005},
+                            "train": {}})
+    with pytest.raises(ValueError, match="algo.preact_penalty"):
+        validate(cfg)

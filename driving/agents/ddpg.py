@@ -89,8 +89,9 @@ class DDPGAgent:
                  shared_encoder: bool = False, dropout: float = 0.0,
                  modified_critic: bool = False, action_hidden: int = 64, bf16: bool = False,
                  channels_last: bool = False, vector_hidden: list[int] | None = None,
-                 layer_norm: bool = False, augment_shift: int = 0):
+                 layer_norm: bool = False, augment_shift: int = 0, preact_penalty: float = 0.0):
         self.device = torch.device(device)
+        self.preact_penalty = float(preact_penalty)
         if augment_shift and obs_kind != "pixels":
             raise ValueError(f"algo.augment_shift={augment_shift}: random shifts are for image "
                              f"observations, this agent reads {obs_kind} ones")
@@ -208,14 +209,20 @@ class DDPGAgent:
             actor_input = features.detach()
             self.critic.requires_grad_(False)
             with self._autocast():
-                pi = self.actor(actor_input)
+                preact = self.actor.preact(actor_input)
+                pi = torch.tanh(preact)
                 actor_loss = -self.critic.q1(actor_input, pi, detach_encoder=True).float().mean()
+            if self.preact_penalty:  # keeps the actor off the tanh's flat corners
+                actor_loss = actor_loss + self.preact_penalty * preact.float().square().mean()
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.critic.requires_grad_(True)
             self.actor_opt.step()
             self._soft_update()
             metrics["actor_loss"] = actor_loss.detach()
+            # Share of action components in the tanh's flat tails (|a| > 0.99, where its
+            # gradient is below 0.02): near 1 the actor has stopped learning from the critic.
+            metrics["actor_saturated"] = (pi.detach().float().abs() > 0.99).float().mean()
         return metrics_out(metrics, self.device)
 
     @torch.no_grad()

@@ -156,8 +156,12 @@ class Actor(nn.Module):
         self.dropout = nn.Dropout(dropout) if dropout > 0 else nn.Identity()
         self.head = mlp(encoder.out_dim, hidden, action_dim, activation)
 
+    def preact(self, obs: torch.Tensor) -> torch.Tensor:
+        """The head's output before the tanh (what an action penalty keeps small)."""
+        return self.head(self.dropout(self.encoder(obs)))
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.tanh(self.head(self.dropout(self.encoder(obs))))
+        return torch.tanh(self.preact(obs))
 
 
 class EnsembleLinear(nn.Module):

@@ -167,6 +167,9 @@ class AlgoConfig:
     augment_shift: int = 0
     """DrQ random-shift augmentation of image observations in every update: each frame shifted
     by up to this many pixels per axis, edges replicated (DrQ-v2: 4 at 84 x 84); 0: none."""
+    preact_penalty: float = 0.0
+    """Weight of the actor's mean squared pre-tanh output added to its loss: keeps it off the
+    tanh's flat corners (a saturated actor gets no gradient from the critic); 0: none."""
     bf16: bool = False
     """bf16 autocast (CPU with AMX, or GPU)."""
     channels_last: bool = False
@@ -205,7 +208,7 @@ _POSITIVE = ("train.total_steps", "eval.every", "eval.episodes", "checkpoint.eve
 _NON_NEGATIVE = ("train.start_steps", "train.updates_per_step", "eval.final_episodes",
                  "train.exploration.decay_steps", "algo.exploration_noise", "algo.actor_lr",
                  "algo.critic_lr", "algo.tau", "algo.dropout", "train.warmup.noise",
-                 "algo.augment_shift")
+                 "algo.augment_shift", "algo.preact_penalty")
 
 
 def validate(cfg: DictConfig) -> None:
