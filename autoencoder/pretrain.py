@@ -29,6 +29,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 from autoencoder.data import FrameDataset, batches
 from autoencoder.model import ConvAutoencoder, checkpoint_payload, lane_targets, to_input
 from driving import checkpoint
+from driving.agents.device import use_bf16
 from driving.files import write_text
 from driving.training.logger import Logger
 
@@ -174,7 +175,7 @@ def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
     lane_weight = float(p.get("lane_head_weight") or 0.0)
     model = ConvAutoencoder(train_set.frame_shape, p.channels, lane_head=lane_weight > 0).to(device)
     lanes = lane_targets(train_set.meta["lane"]) if lane_weight > 0 else None
-    bf16, channels_last = bool(p.bf16), bool(p.channels_last)
+    bf16, channels_last = use_bf16(p.bf16, device, "pretrain.bf16"), bool(p.channels_last)
     if channels_last:
         model = model.to(memory_format=torch.channels_last)
     optimizer = torch.optim.Adam(model.parameters(), lr=float(p.lr))

@@ -316,3 +316,27 @@ def test_preact_penalty_must_not_be_negative():
                             "train": {}})
     with pytest.raises(ValueError, match="algo.preact_penalty"):
         validate(cfg)
+
+
+def test_bf16_auto_follows_the_hardware(monkeypatch):
+    from driving.agents import device as dev
+    real = dev.native_bf16
+    for native in (False, True):
+        monkeypatch.setattr(dev, "native_bf16", lambda _device, native=native: native)
+        assert dev.use_bf16("auto", "cpu") is native
+        assert DDPGAgent((3,), "vector", [-1.0], [1.0], bf16="auto").bf16 is native
+    assert dev.use_bf16(True, "cpu") is True and dev.use_bf16(False, "cpu") is False
+    with pytest.raises(ValueError, match="algo.bf16 must be true, false or auto"):
+        DDPGAgent((3,), "vector", [-1.0], [1.0], bf16="yes")
+    # The real probe answers a bool on this machine whatever it has.
+    assert isinstance(real("cpu"), bool) and real("meta") is False
+
+
+def test_config_rejects_an_unknown_bf16_value():
+    from omegaconf import OmegaConf
+
+    from driving.training.schema import validate
+    cfg = OmegaConf.create({"algo": {"bf16": "sometimes", "discount": 0.99, "tau": 0.005},
+                            "train": {}})
+    with pytest.raises(ValueError, match="algo.bf16"):
+        validate(cfg)

@@ -18,7 +18,7 @@ algo:
   modified_critic: true
   dropout: 0.1
   shared_encoder: true
-  bf16: true
+  bf16: auto            # bf16 autocast where the CPU or GPU runs it natively (AMX, AVX512-BF16)
   channels_last: true
 replay:
   capacity: 100000

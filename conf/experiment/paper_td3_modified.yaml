@@ -14,7 +14,7 @@ env:
     action_mode: wheels
 algo:
   shared_encoder: true
-  bf16: true
+  bf16: auto            # bf16 autocast where the CPU or GPU runs it natively (AMX, AVX512-BF16)
   channels_last: true
 replay:
   capacity: 100000

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from driving.agents.device import metrics_out, to_device
+from driving.agents.device import metrics_out, to_device, use_bf16
 from driving.agents.networks import build_networks
 
 
@@ -87,7 +87,7 @@ class DDPGAgent:
                  exploration_noise: float = 0.1, policy_noise: float = 0.0,
                  noise_clip: float = 0.5, policy_delay: int = 1, batch_size: int = 64,
                  shared_encoder: bool = False, dropout: float = 0.0,
-                 modified_critic: bool = False, action_hidden: int = 64, bf16: bool = False,
+                 modified_critic: bool = False, action_hidden: int = 64, bf16: bool | str = False,
                  channels_last: bool = False, vector_hidden: list[int] | None = None,
                  layer_norm: bool = False, augment_shift: int = 0, preact_penalty: float = 0.0):
         self.device = torch.device(device)
@@ -104,7 +104,7 @@ class DDPGAgent:
         self.policy_noise, self.noise_clip, self.policy_delay = policy_noise, noise_clip, policy_delay
         self.batch_size = batch_size
         self.shared_encoder = shared_encoder
-        self.bf16 = bf16
+        self.bf16 = use_bf16(bf16, self.device, "algo.bf16")
         low = np.asarray(action_low, dtype=np.float32)
         high = np.asarray(action_high, dtype=np.float32)
         if low.shape != high.shape or low.ndim != 1 or not np.all(high > low):

@@ -1,4 +1,4 @@
-"""Host arrays onto the agent's device without making the host wait.
+"""Host arrays onto the agent's device without making the host wait; whether bf16 pays.
 
 On CUDA, a batch is copied into page-locked (pinned) memory and sent with
 `non_blocking=True`, so the copy overlaps the GPU's work; on the CPU the tensor
@@ -25,3 +25,26 @@ def metrics_out(metrics: dict[str, torch.Tensor], device: torch.device) -> dict[
     if device.type == "cuda":
         return {k: v.detach() for k, v in metrics.items()}
     return dict(zip(metrics, torch.stack(list(metrics.values())).tolist(), strict=True))
+
+
+def native_bf16(device: torch.device | str) -> bool:
+    """Whether `device` runs bf16 matmuls and convolutions in hardware: a CUDA GPU that
+    supports bf16, or a CPU with AMX or AVX512-BF16. Elsewhere bf16 is emulated: on an AVX2
+    CPU (an AMD EPYC here) a pixel TD3 update ran 0.2 per second under bf16 autocast against
+    1.3 in fp32 (scripts/benchmark.py agent)."""
+    device = torch.device(device)
+    if device.type == "cuda":
+        return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    if device.type == "cpu":
+        probes = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")
+        return any(getattr(torch.cpu, name, lambda: False)() for name in probes)
+    return False
+
+
+def use_bf16(value: bool | str, device: torch.device | str, key: str = "bf16") -> bool:
+    """A bf16 setting made a bool: true, false, or "auto" (on where native_bf16 says so)."""
+    if isinstance(value, bool):
+        return value
+    if value == "auto":
+        return native_bf16(device)
+    raise ValueError(f"config: {key} must be true, false or auto, got {value!r}")

@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 from driving.agents.td3 import TD3Agent
+from driving.agents.device import native_bf16
 from driving.analysis.machine import loadavg
 from driving.training.replay import Batch, ReplayBuffer
 
@@ -212,11 +213,21 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
                          channels_last=False), 3)
         for b in pixel_batches
     }
+    # bf16's own effect, what algo.bf16=auto decides on (below 1 where bf16 is emulated).
+    ratios.update({
+        f"pixels_batch{b}_shared_bf16_cl_over_shared_fp32_cl":
+            round(rate(pixels, batch_size=b, shared_encoder=True, bf16=True, channels_last=True)
+                  / rate(pixels, batch_size=b, shared_encoder=True, bf16=False,
+                         channels_last=True), 3)
+        for b in pixel_batches
+    })
     result = {
         "what": "TD3 gradient updates per second on random batches (no env, no sampling)",
         "machine": {"processor": platform.processor() or platform.machine(),
                     "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
-                    "torch": torch.__version__, "device": device},
+                    "torch": torch.__version__, "device": device,
+                    "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+                    "native_bf16": native_bf16(device)},
         "pixels": pixels,
         "vector": vectors,
         "ratios": ratios,

@@ -170,8 +170,9 @@ class AlgoConfig:
     preact_penalty: float = 0.0
     """Weight of the actor's mean squared pre-tanh output added to its loss: keeps it off the
     tanh's flat corners (a saturated actor gets no gradient from the critic); 0: none."""
-    bf16: bool = False
-    """bf16 autocast (CPU with AMX, or GPU)."""
+    bf16: Any = False
+    """bf16 autocast: true, false, or auto (on where the device runs bf16 natively: a GPU, or a
+    CPU with AMX or AVX512-BF16; elsewhere it is emulated and several times slower)."""
     channels_last: bool = False
     """channels_last convolutions."""
     # Neutral defaults (plain DDPG); algo/td3.yaml sets TD3's 0.2 / 0.5 / 2.
@@ -228,6 +229,8 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"config: algo.discount must be in (0, 1], got {get('algo.discount')}")
     if not 0 < get("algo.tau") <= 1:
         raise ValueError(f"config: algo.tau must be in (0, 1], got {get('algo.tau')}")
+    if get("algo.bf16") not in (True, False, "auto", None):
+        raise ValueError(f"config: algo.bf16 must be true, false or auto, got {get('algo.bf16')!r}")
     warmup = get("train.warmup.policy")
     if warmup is not None and warmup not in ("random", "expert"):
         raise ValueError(f"config: train.warmup.policy must be random or expert, got {warmup!r}")
