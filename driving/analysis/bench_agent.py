@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from driving.agents.td3 import TD3Agent
 from driving.agents.device import native_bf16
+from driving.agents.td3 import TD3Agent
 from driving.analysis.machine import loadavg
 from driving.training.replay import Batch, ReplayBuffer
 
@@ -175,8 +175,11 @@ def measure_stack_sampling(frame_stack: int = 3, batch_size: int = 64, capacity:
 def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
         vector_batches: tuple[int, ...] = (64, 256)) -> dict[str, Any]:
-    """Measure, write the JSON to `out_path` (when given) and return it."""
+    """Measure, write the JSON to `out_path` (when given) and return it. Batch sizes: a
+    tuple, or one int."""
     torch.set_num_threads(num_threads or os.cpu_count() or 1)
+    pixel_batches, vector_batches = (tuple(b) if isinstance(b, tuple | list) else (int(b),)
+                                     for b in (pixel_batches, vector_batches))
     pixels = []
     for batch_size in pixel_batches:
         for shared in (False, True):

@@ -5,6 +5,7 @@
     duckdrive benchmark autoencoder  # pretraining images/s, encode frames/s
     duckdrive benchmark train [autoencoder=AE.pt]  # whole-loop steps/s, sequential vs overlapped
     duckdrive benchmark env out=docs/benchmarks/env.json
+    duckdrive benchmark agent num_threads=1 pixel_batches=64 vector_batches=64  # a quick look
 
 Every figure carries the /proc/loadavg read beside it: this machine is shared.
 Not a Hydra command: `key=value` arguments go to the suite's run() as they are.
@@ -27,6 +28,15 @@ SUITES = {
 }
 
 
+def _value(text: str) -> int | tuple[int, ...] | str:
+    """A key=value argument's value: an int, a comma list of ints (batch sizes), or text."""
+    if text.isdigit():
+        return int(text)
+    if "," in text and all(part.isdigit() for part in text.split(",")):
+        return tuple(int(part) for part in text.split(","))
+    return text
+
+
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] not in SUITES:
@@ -36,7 +46,8 @@ def main(argv: list[str] | None = None) -> None:
     out = Path(opts.pop("out", f"outputs/benchmarks/{suite}.json"))
     # A suite imports torch or pybullet: only the one asked for is loaded.
     mod = importlib.import_module(SUITES[suite])
-    result = mod.run(out) if suite == "agent" else mod.run(**{k: int(v) if v.isdigit() else v for k, v in opts.items()})
+    kwargs = {k: _value(v) for k, v in opts.items()}
+    result = mod.run(out, **kwargs) if suite == "agent" else mod.run(**kwargs)
     write_text(out, json.dumps(result, indent=2))
     print(json.dumps(result, indent=2))
     print(f"wrote {out}", file=sys.stderr)
