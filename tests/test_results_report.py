@@ -165,7 +165,7 @@ def test_a_grid_naming_an_unknown_row_is_an_error(tmp_path):
                      grid={"encoded": {"lane": "typo row"}})
 
 
-@pytest.mark.parametrize("name", ["results", "results_pixel_levers"])
+@pytest.mark.parametrize("name", ["results", "results_pixel_levers", "results_avx2"])
 def test_every_run_a_report_reads_has_the_command_that_made_it(name):
     """Each run folder the report's rows, appearance and ablation cells name appears as the
     comment of a command in its notes (`# <folder>`, `_s$s` for the seeds, `<cell>` a word), so

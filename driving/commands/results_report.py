@@ -23,11 +23,12 @@ def _plain(node):
 def main(cfg: DictConfig) -> None:
     set_torch_threads(cfg.get("num_threads"), "the results config")
     rows = OmegaConf.to_container(cfg.rows, resolve=True)
+    away = cfg.get("generalisation") or {}  # none: no generalisation tables
     path = write_report(Path(cfg.runs_root), Path(cfg.out), rows,
                         OmegaConf.to_container(cfg.protocol, resolve=True),
-                        list(cfg.generalisation.maps), list(cfg.generalisation.rows),
+                        list(away.get("maps") or []), list(away.get("rows") or []),
                         bool(cfg.gifs), str(cfg.title), str(cfg.notes),
-                        cfg.generalisation.get("episodes"), str(cfg.get("conclusions") or ""),
+                        away.get("episodes"), str(cfg.get("conclusions") or ""),
                         _plain(cfg.get("appearance")), _plain(cfg.get("ablations")),
                         _plain(cfg.get("grid")), bool(cfg.refresh_missing_metrics))
     log.info("wrote %s", path)

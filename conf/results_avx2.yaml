@@ -1,0 +1,113 @@
+# python scripts/results_report.py --config-name results_avx2 runs_root=RUNS
+# The main report's state and encoded rows (docs/results/learning) retrained on another kind
+# of CPU, from scratch (new frames, a new autoencoder), and archived beside the report
+# (docs/results/avx2/data), so that it regenerates without the run folders.
+runs_root: ???
+out: docs/results/avx2
+title: "The recipe on another CPU: the state and encoded rows retrained on an AVX2 machine"
+notes: |
+  The main report (docs/results/learning) ran on an Intel CPU with AVX-512 and AMX-BF16. This
+  one ran on an AMD EPYC with AVX2 only (2 shared cores, no GPU, torch 2.13.0+cpu, no native
+  bf16: `torch.backends.cpu.get_cpu_capability()` says AVX2), one torch thread per process, two
+  processes at a time. The same commands give other floating-point sums there, so a seed
+  does not retrace its path on the other machine: what carries over is whether the recipe
+  learns, not a seed's exact numbers. RUNS, DATA and AE_RUN stand for the folders the runs,
+  frames and autoencoder were written to.
+
+  How each row was made (seeds s = 0, 1, 2; each run with `logger=none hydra.run.dir=RUNS/<row>_s<s>`),
+  from a frozen tree at 0bdbac6:
+
+  ```bash
+  # the autoencoder: 20,000 frames of large_loop (30 % of the segments driven by the PD expert), 3 epochs
+  python scripts/collect_frames.py collect.out_dir=DATA/frames_ll20k collect.total_frames=20000 collect.controller_fraction=0.3
+  python scripts/pretrain_autoencoder.py pretrain.data_dir=DATA/frames_ll20k pretrain.epochs=3 pretrain.lr=1e-3 \
+      pretrain.bf16=auto pretrain.channels_last=true pretrain.num_threads=1 hydra.run.dir=AE_RUN
+  python scripts/train.py +recipe=state seed=$s                                                   # state_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt seed=$s       # encoded_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty seed=$s  # encoded_tile_s$s
+  python scripts/train.py +experiment=paper_ddpg_encoded algo=td3_modified obs.checkpoint=AE_RUN/checkpoints/best.pt \
+      train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_s$s
+  python scripts/train.py +experiment=paper_ddpg_encoded algo=td3_modified reward=tile_penalty obs.checkpoint=AE_RUN/checkpoints/best.pt \
+      train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_tile_s$s
+  # a lever against the saturated actor (the paper's settings, lane reward, plus a pre-tanh penalty)
+  python scripts/train.py +experiment=paper_ddpg_encoded algo=td3_modified algo.preact_penalty=1.0 obs.checkpoint=AE_RUN/checkpoints/best.pt \
+      train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_pp1_s$s
+  python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
+  ```
+
+  `pretrain.bf16=auto` is off on this CPU (the main report's autoencoder ran with bf16 on its
+  AMX CPU). `+recipe=encoded` is the recipe as it now is (3-step returns, beta 15): its rows
+  compare with the main report's "Encoded TD3 (recipe, 3-step returns, beta 15)" rows. There:
+  laps 100 % (100/100/100), 28.6 net lane m, |lateral| 1.7 cm, |omega| 0.68 rad/s, 4 ± 2 wall
+  min; with the tile penalty 0 % (off the road within 0.7 m); the state control 100 %, 28.2 m,
+  1.8 cm, 9 ± 10 min; the paper's settings 0 % (1.1 m) with the lane reward and 100 % (27.5 m,
+  weaving at 1.96 rad/s) with the tile penalty.
+refresh_missing_metrics: false
+num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
+protocol:  # the protocol of docs/results/learning (conf/results.yaml)
+  episodes: 20
+  seed: 1000000
+  max_episode_steps: 1000
+rows:
+  "State TD3 (recipe, control)": [state_s0, state_s1, state_s2]
+  "Encoded TD3 (recipe), lane reward": [encoded_s0, encoded_s1, encoded_s2]
+  "Encoded TD3 (recipe), tile penalty": [encoded_tile_s0, encoded_tile_s1, encoded_tile_s2]
+  "Encoded TD3 (paper settings), lane reward": [paper_encoded_s0, paper_encoded_s1, paper_encoded_s2]
+  "Encoded TD3 (paper settings), tile penalty": [paper_encoded_tile_s0, paper_encoded_tile_s1, paper_encoded_tile_s2]
+  "Encoded TD3 (paper settings, pre-tanh penalty 1.0), lane reward": [paper_encoded_pp1_s0, paper_encoded_pp1_s1, paper_encoded_pp1_s2]
+grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
+  "Encoded (+recipe=encoded: 3-step returns, beta 15)":
+    "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
+    "tile penalty, recipe": "Encoded TD3 (recipe), tile penalty"
+    "lane reward, paper settings": "Encoded TD3 (paper settings), lane reward"
+    "tile penalty, paper settings": "Encoded TD3 (paper settings), tile penalty"
+gifs: true
+conclusions: |
+  ## What the runs say (written for the runs above)
+
+  **The recipe carries over to the other CPU; the paper's settings do not repeat themselves.**
+
+  - State control: laps in 20 of 20 episodes in 3 of 3 seeds, 28.3 net lane metres, |lateral|
+    1.9 cm, |omega| 0.86 rad/s, 7-9 wall minutes per 30,000-step run (the main report: 100 %,
+    28.2 m, 1.8 cm, 0.84 rad/s, 9 ± 10 min). The issue's target (>= 95 % of 20 episodes,
+    <= 10 min, 3 of 3 seeds) holds here too.
+  - Encoded recipe: 100 % in 3 of 3 seeds, 28.6 net lane metres, |lateral| 1.7 cm, |omega|
+    0.67 rad/s (the main report's beta-15 row: 100 %, 28.6 m, 1.7 cm, 0.68 rad/s). The first
+    seed took about 21 minutes from nothing: 2.5 min to collect the 20,000 frames, 10.4 min to
+    pretrain the autoencoder (fp32: bf16 is off on this CPU; validation MSE 0.0029, a linear
+    probe recovers lane distance at R^2 0.85 and heading at 0.76), 8 min of training; every
+    further seed 7-10 min. The issue's 30-minute target holds here too.
+  - The recipe with the tile penalty: off the road within 0.7 m in every episode of every
+    seed (0 %), as on the other CPU and as the paper found: with a -10 terminal, ending the
+    episode is cheaper than the penalty of the tiles ahead.
+  - The paper's settings, the same commands: lane reward 33 % (0/0/100: one seed spins,
+    |omega| 4.9 rad/s, one creeps 1 m, one laps weaving at 2.2 rad/s), where the main
+    report's three seeds lapped in none; tile penalty 82 % (60/90/95, |lateral| 11 cm), where
+    they lapped 100/100/100. On the two CPUs a seed's run ends elsewhere (float noise in the
+    sums, amplified by training); the recipe's rows lap in every seed on both, the paper's
+    settings' rows land anywhere from spinning to lapping. So three seeds of the paper's
+    settings say little about them on their own, and the recipe's verdict does not depend on
+    the machine.
+
+  **A pre-tanh penalty (`algo.preact_penalty=1.0`) on the paper's settings: not a lever to
+  keep.** It does what it is for: the share of action components past |0.99| over training
+  fell to 0.01-0.02 (0.52-0.71 in the paper-settings runs without it; `actor_saturated` in
+  each run's train.jsonl). Laps went from 33 % (0/0/100) to 53 % (65/0/95) with intervals that
+  overlap almost entirely, while the driving got worse: |lateral| 21 cm against 7.5, 40 % of
+  episodes terminated against none, return -1689 against -514. The saturated corner is not
+  what keeps the paper's settings from driving, and the saturation share is no failure sign
+  by itself: the recipe's encoded agents, which lap in every episode, spent 70-80 % of their
+  action components past |0.99| (both wheels at the speed floor's 0.75 on the straights).
+
+  The share of saturated components per run (RUNS as above):
+
+  ```bash
+  python -c "import json,sys; [print(r, round(sum(s)/len(s), 2)) for r in sys.argv[1:] for s in [[json.loads(l)['actor_saturated'] for l in open(f'RUNS/{r}/train.jsonl') if 'actor_saturated' in l]]]" \
+      paper_encoded_s0 paper_encoded_s1 paper_encoded_s2 paper_encoded_pp1_s0 paper_encoded_pp1_s1 paper_encoded_pp1_s2 encoded_s0 encoded_s1 encoded_s2
+  ```
+hydra:
+  run:
+    dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
+  output_subdir: null
+  job:
+    chdir: false
