@@ -29,9 +29,11 @@ notes: |
       train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_s$s
   python scripts/train.py +experiment=paper_ddpg_encoded algo=td3_modified reward=tile_penalty obs.checkpoint=AE_RUN/checkpoints/best.pt \
       train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_tile_s$s
-  # a lever against the saturated actor (the paper's settings, lane reward, plus a pre-tanh penalty)
+  # a lever against the saturated actor: a pre-tanh penalty on the paper's settings, and on the recipe's tile penalty
   python scripts/train.py +experiment=paper_ddpg_encoded algo=td3_modified algo.preact_penalty=1.0 obs.checkpoint=AE_RUN/checkpoints/best.pt \
       train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_pp1_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty \
+      algo.preact_penalty=1.0 seed=$s                                                     # encoded_tile_pp1_s$s
   python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
   ```
 
@@ -55,6 +57,7 @@ rows:
   "Encoded TD3 (paper settings), lane reward": [paper_encoded_s0, paper_encoded_s1, paper_encoded_s2]
   "Encoded TD3 (paper settings), tile penalty": [paper_encoded_tile_s0, paper_encoded_tile_s1, paper_encoded_tile_s2]
   "Encoded TD3 (paper settings, pre-tanh penalty 1.0), lane reward": [paper_encoded_pp1_s0, paper_encoded_pp1_s1, paper_encoded_pp1_s2]
+  "Encoded TD3 (recipe, pre-tanh penalty 1.0), tile penalty": [encoded_tile_pp1_s0, encoded_tile_pp1_s1, encoded_tile_pp1_s2]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
     "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
@@ -99,11 +102,27 @@ conclusions: |
   by itself: the recipe's encoded agents, which lap in every episode, spent 70-80 % of their
   action components past |0.99| (both wheels at the speed floor's 0.75 on the straights).
 
+  **The same penalty on the recipe's tile-penalty row: two seeds of three now drive.**
+  Without it each seed's actor sat in the tanh corner (saturated share 1.0 / 0.66 / 0.96 over
+  training; seed 0 drove dead straight off the road, |omega| 0.00) and every episode ended off
+  the road within 0.7 m. With it (share 0.00 in all three) seed 0 laps in 55 % of the 20
+  episodes, seed 1 in 90 % (23.6 lane metres, |lateral| 5.5 cm), seed 2 still leaves the road
+  (its best.pt is the 5,000-step one). Under this reward driving scores below leaving: the
+  lapping seeds' returns are -1869 and -3783 (each revisit of a tile costs its visit count,
+  and a 1000-step episode laps twice), the ones that leave the road +131 to +203; best.pt is
+  kept by clean lane metres, not by return, and the two seeds were still driving at 15,000
+  steps. So the paper's claim (the tile penalty makes the agent leave the lane) holds for the
+  reward's ranking, but what first stopped the recipe's agent was the saturated corner. Three
+  seeds, one weight; the DrQ pixel tile-penalty seeds drove dead straight too, so the pixel
+  row is the next to try (not run here: at 0.9-1.3 pixel updates/s a 35,000-step run takes
+  4-6 hours on this CPU).
+
   The share of saturated components per run (RUNS as above):
 
   ```bash
   python -c "import json,sys; [print(r, round(sum(s)/len(s), 2)) for r in sys.argv[1:] for s in [[json.loads(l)['actor_saturated'] for l in open(f'RUNS/{r}/train.jsonl') if 'actor_saturated' in l]]]" \
-      paper_encoded_s0 paper_encoded_s1 paper_encoded_s2 paper_encoded_pp1_s0 paper_encoded_pp1_s1 paper_encoded_pp1_s2 encoded_s0 encoded_s1 encoded_s2
+      paper_encoded_s0 paper_encoded_s1 paper_encoded_s2 paper_encoded_pp1_s0 paper_encoded_pp1_s1 paper_encoded_pp1_s2 encoded_s0 encoded_s1 encoded_s2 \
+      encoded_tile_s0 encoded_tile_s1 encoded_tile_s2 encoded_tile_pp1_s0 encoded_tile_pp1_s1 encoded_tile_pp1_s2
   ```
 hydra:
   run:
