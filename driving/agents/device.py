@@ -30,8 +30,8 @@ def metrics_out(metrics: dict[str, torch.Tensor], device: torch.device) -> dict[
 def native_bf16(device: torch.device | str) -> bool:
     """Whether `device` runs bf16 matmuls and convolutions in hardware: a CUDA GPU that
     supports bf16, or a CPU with AMX or AVX512-BF16. Elsewhere bf16 is emulated: on an AVX2
-    CPU (an AMD EPYC here) a pixel TD3 update ran 0.2 per second under bf16 autocast against
-    1.3 in fp32 (scripts/benchmark.py agent)."""
+    CPU (an AMD EPYC here) a pixel TD3 update ran 0.11 per second under bf16 autocast against
+    0.87 in fp32 (docs/benchmarks/agent_avx2.json)."""
     device = torch.device(device)
     if device.type == "cuda":
         return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
