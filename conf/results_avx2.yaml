@@ -14,7 +14,7 @@ notes: |
   learns, not a seed's exact numbers. RUNS, DATA and AE_RUN stand for the folders the runs,
   frames and autoencoder were written to.
 
-  How each row was made (seeds s = 0, 1, 2; each run with `logger=none hydra.run.dir=RUNS/<row>_s<s>`),
+  How each row was made (seeds s = 0, 1, 2, and 3, 4 for encoded_tile_pp1; each run with `logger=none hydra.run.dir=RUNS/<row>_s<s>`),
   from a frozen tree at 0bdbac6:
 
   ```bash
@@ -57,7 +57,8 @@ rows:
   "Encoded TD3 (paper settings), lane reward": [paper_encoded_s0, paper_encoded_s1, paper_encoded_s2]
   "Encoded TD3 (paper settings), tile penalty": [paper_encoded_tile_s0, paper_encoded_tile_s1, paper_encoded_tile_s2]
   "Encoded TD3 (paper settings, pre-tanh penalty 1.0), lane reward": [paper_encoded_pp1_s0, paper_encoded_pp1_s1, paper_encoded_pp1_s2]
-  "Encoded TD3 (recipe, pre-tanh penalty 1.0), tile penalty": [encoded_tile_pp1_s0, encoded_tile_pp1_s1, encoded_tile_pp1_s2]
+  "Encoded TD3 (recipe, pre-tanh penalty 1.0), tile penalty": [encoded_tile_pp1_s0, encoded_tile_pp1_s1, encoded_tile_pp1_s2,
+                                                                encoded_tile_pp1_s3, encoded_tile_pp1_s4]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
     "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
@@ -102,18 +103,19 @@ conclusions: |
   by itself: the recipe's encoded agents, which lap in every episode, spent 70-80 % of their
   action components past |0.99| (both wheels at the speed floor's 0.75 on the straights).
 
-  **The same penalty on the recipe's tile-penalty row: two seeds of three now drive.**
+  **The same penalty on the recipe's tile-penalty row: four seeds of five now drive.**
   Without it each seed's actor sat in the tanh corner (saturated share 1.0 / 0.66 / 0.96 over
   training; seed 0 drove dead straight off the road, |omega| 0.00) and every episode ended off
-  the road within 0.7 m. With it (share 0.00 in all three) seed 0 laps in 55 % of the 20
-  episodes, seed 1 in 90 % (23.6 lane metres, |lateral| 5.5 cm), seed 2 still leaves the road
-  (its best.pt is the 5,000-step one). Under this reward driving scores below leaving: the
-  lapping seeds' returns are -1869 and -3783 (each revisit of a tile costs its visit count,
-  and a 1000-step episode laps twice), the ones that leave the road +131 to +203; best.pt is
-  kept by clean lane metres, not by return, and the two seeds were still driving at 15,000
-  steps. So the paper's claim (the tile penalty makes the agent leave the lane) holds for the
-  reward's ranking, but what first stopped the recipe's agent was the saturated corner. Three
-  seeds, one weight; the DrQ pixel tile-penalty seeds drove dead straight too, so the pixel
+  the road within 0.7 m. With it (share 0.00 in all five; seeds 3 and 4 were added after the
+  first three, to see whether two of three holds) the seeds lap in 55 / 90 / 0 / 85 / 45 % of
+  the 20 episodes (|lateral| 3-6 cm in the four that drive); seed 2 still leaves the road (its
+  best.pt is the 5,000-step one). Under this reward driving scores below leaving: the lapping
+  seeds' returns are -1705 to -3783 (each revisit of a tile costs its visit count, and a
+  1000-step episode laps about twice), the ones that leave the road +131 to +203; best.pt is
+  kept by clean lane metres, not by return, and the driving seeds' best.pt were their 10,000-
+  or 15,000-step ones. So the paper's claim (the tile penalty makes the agent leave the lane)
+  holds for the reward's ranking, but what first stopped the recipe's agent was the saturated
+  corner. One weight; the DrQ pixel tile-penalty seeds drove dead straight too, so the pixel
   row is the next to try (not run here: at 0.9-1.3 pixel updates/s a 35,000-step run takes
   4-6 hours on this CPU).
 
@@ -122,7 +124,8 @@ conclusions: |
   ```bash
   python -c "import json,sys; [print(r, round(sum(s)/len(s), 2)) for r in sys.argv[1:] for s in [[json.loads(l)['actor_saturated'] for l in open(f'RUNS/{r}/train.jsonl') if 'actor_saturated' in l]]]" \
       paper_encoded_s0 paper_encoded_s1 paper_encoded_s2 paper_encoded_pp1_s0 paper_encoded_pp1_s1 paper_encoded_pp1_s2 encoded_s0 encoded_s1 encoded_s2 \
-      encoded_tile_s0 encoded_tile_s1 encoded_tile_s2 encoded_tile_pp1_s0 encoded_tile_pp1_s1 encoded_tile_pp1_s2
+      encoded_tile_s0 encoded_tile_s1 encoded_tile_s2 encoded_tile_pp1_s0 encoded_tile_pp1_s1 encoded_tile_pp1_s2 \
+      encoded_tile_pp1_s3 encoded_tile_pp1_s4
   ```
 hydra:
   run:
