@@ -308,16 +308,6 @@ def test_preact_penalty_pulls_a_saturated_actor_off_the_tanh_corner(penalty):
         assert last["actor_saturated"] == 1.0 and preact > 5.0
 
 
-def test_preact_penalty_must_not_be_negative():
-    from omegaconf import OmegaConf
-
-    from driving.training.schema import validate
-    cfg = OmegaConf.create({"algo": {"preact_penalty": -1.0, "discount": 0.99, "tau": 0.005},
-                            "train": {}})
-    with pytest.raises(ValueError, match="algo.preact_penalty"):
-        validate(cfg)
-
-
 def test_bf16_auto_follows_the_hardware(monkeypatch):
     from driving.agents import device as dev
     real = dev.native_bf16
@@ -332,11 +322,11 @@ def test_bf16_auto_follows_the_hardware(monkeypatch):
     assert isinstance(real("cpu"), bool) and real("meta") is False
 
 
-def test_config_rejects_an_unknown_bf16_value():
+@pytest.mark.parametrize("key, value", [("preact_penalty", -1.0), ("bf16", "sometimes")])
+def test_config_rejects_a_bad_algo_value_naming_it(key, value):
     from omegaconf import OmegaConf
 
     from driving.training.schema import validate
-    cfg = OmegaConf.create({"algo": {"bf16": "sometimes", "discount": 0.99, "tau": 0.005},
-                            "train": {}})
-    with pytest.raises(ValueError, match="algo.bf16"):
+    cfg = OmegaConf.create({"algo": {key: value, "discount": 0.99, "tau": 0.005}, "train": {}})
+    with pytest.raises(ValueError, match=f"algo.{key}"):
         validate(cfg)

@@ -41,10 +41,13 @@ def native_bf16(device: torch.device | str) -> bool:
     return False
 
 
+def check_bf16(value: bool | str, key: str = "bf16") -> None:
+    """A bf16 setting is true, false or "auto"; anything else fails naming `key`."""
+    if not (isinstance(value, bool) or value == "auto"):
+        raise ValueError(f"config: {key} must be true, false or auto, got {value!r}")
+
+
 def use_bf16(value: bool | str, device: torch.device | str, key: str = "bf16") -> bool:
     """A bf16 setting made a bool: true, false, or "auto" (on where native_bf16 says so)."""
-    if isinstance(value, bool):
-        return value
-    if value == "auto":
-        return native_bf16(device)
-    raise ValueError(f"config: {key} must be true, false or auto, got {value!r}")
+    check_bf16(value, key)
+    return native_bf16(device) if value == "auto" else value

@@ -229,8 +229,9 @@ def validate(cfg: DictConfig) -> None:
         raise ValueError(f"config: algo.discount must be in (0, 1], got {get('algo.discount')}")
     if not 0 < get("algo.tau") <= 1:
         raise ValueError(f"config: algo.tau must be in (0, 1], got {get('algo.tau')}")
-    if get("algo.bf16") not in (True, False, "auto", None):
-        raise ValueError(f"config: algo.bf16 must be true, false or auto, got {get('algo.bf16')!r}")
+    if get("algo.bf16") is not None:
+        from driving.agents.device import check_bf16
+        check_bf16(get("algo.bf16"), "algo.bf16")
     warmup = get("train.warmup.policy")
     if warmup is not None and warmup not in ("random", "expert"):
         raise ValueError(f"config: train.warmup.policy must be random or expert, got {warmup!r}")
