@@ -34,6 +34,12 @@ notes: |
       train.total_steps=15000 eval.every=5000 eval.seed=1000000 checkpoint.every=5000 eval.video=false seed=$s  # paper_encoded_pp1_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty \
       algo.preact_penalty=1.0 seed=$s                                                     # encoded_tile_pp1_s$s
+  # later, from a frozen tree at 4758774: the penalty on the lane recipe, and two more weights on the tile penalty
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt algo.preact_penalty=1.0 seed=$s  # encoded_pp1_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty \
+      algo.preact_penalty=3.0 seed=$s                                                     # encoded_tile_pp3_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty \
+      algo.preact_penalty=0.3 seed=$s                                                     # encoded_tile_pp03_s$s
   python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
   ```
 
@@ -59,6 +65,9 @@ rows:
   "Encoded TD3 (paper settings, pre-tanh penalty 1.0), lane reward": [paper_encoded_pp1_s0, paper_encoded_pp1_s1, paper_encoded_pp1_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 1.0), tile penalty": [encoded_tile_pp1_s0, encoded_tile_pp1_s1, encoded_tile_pp1_s2,
                                                                 encoded_tile_pp1_s3, encoded_tile_pp1_s4]
+  "Encoded TD3 (recipe, pre-tanh penalty 1.0), lane reward": [encoded_pp1_s0, encoded_pp1_s1, encoded_pp1_s2]
+  "Encoded TD3 (recipe, pre-tanh penalty 3.0), tile penalty": [encoded_tile_pp3_s0, encoded_tile_pp3_s1, encoded_tile_pp3_s2]
+  "Encoded TD3 (recipe, pre-tanh penalty 0.3), tile penalty": [encoded_tile_pp03_s0, encoded_tile_pp03_s1, encoded_tile_pp03_s2]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
     "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
@@ -119,13 +128,31 @@ conclusions: |
   row is the next to try (not run here: at 0.9-1.3 pixel updates/s a 35,000-step run takes
   4-6 hours on this CPU).
 
+  **Two more weights, and the penalty on the lane recipe (added later, from a tree at
+  4758774).** With the tile penalty, weight 3.0 laps in 40 / 60 / 60 % of the episodes (seeds
+  0-2; |lateral| 4-16 cm, |omega| 0.9-1.3 rad/s) and weight 0.3 in 0 / 100 / 35 %; weight 1.0
+  above 55 / 90 / 0 / 85 / 45 %. So 9 of 11 penalised seeds lap in some of their episodes,
+  against 0 of 3 without the penalty, and one of eleven in every episode: no weight makes the
+  tile penalty a reliable reward, the ranking above (the seeds that leave score +131 to +203, the ones
+  that lap -1705 to -4528) still pulls every seed towards the road's edge, and which seed falls depends on
+  the seed more than on the weight (seed 0 leaves at 0.3 and laps in 55 and 40 % at 1.0 and
+  3.0; seed 2 leaves at 1.0 and laps in 35 and 60 % at 0.3 and 3.0). On the
+  lane reward the penalty costs speed and nothing else: 100 % of laps in 3 of 3 seeds, mean
+  lateral error 1.3-1.6 cm (1.5-1.9 without), mean |omega| 0.70-0.74 rad/s, but 21.9-23.7 net
+  lane metres per 1000-step episode against 28.4-28.7: pulled towards a pre-tanh of 0, each wheel sits near
+  the middle of the speed floor's [0.25, 0.75] instead of at its top (saturated share 0.00
+  against 0.70-0.80 without). It stays an option (`algo.preact_penalty`), not the recipe's
+  default: the recipe's lane reward is faster without it and its tile penalty is unreliable
+  with it.
+
   The share of saturated components per run (RUNS as above):
 
   ```bash
   python -c "import json,sys; [print(r, round(sum(s)/len(s), 2)) for r in sys.argv[1:] for s in [[json.loads(l)['actor_saturated'] for l in open(f'RUNS/{r}/train.jsonl') if 'actor_saturated' in l]]]" \
       paper_encoded_s0 paper_encoded_s1 paper_encoded_s2 paper_encoded_pp1_s0 paper_encoded_pp1_s1 paper_encoded_pp1_s2 encoded_s0 encoded_s1 encoded_s2 \
       encoded_tile_s0 encoded_tile_s1 encoded_tile_s2 encoded_tile_pp1_s0 encoded_tile_pp1_s1 encoded_tile_pp1_s2 \
-      encoded_tile_pp1_s3 encoded_tile_pp1_s4
+      encoded_tile_pp1_s3 encoded_tile_pp1_s4 encoded_pp1_s0 encoded_pp1_s1 encoded_pp1_s2 \
+      encoded_tile_pp3_s0 encoded_tile_pp3_s1 encoded_tile_pp3_s2 encoded_tile_pp03_s0 encoded_tile_pp03_s1 encoded_tile_pp03_s2
   ```
 hydra:
   run:
