@@ -14,7 +14,7 @@ notes: |
   learns, not a seed's exact numbers. RUNS, DATA and AE_RUN stand for the folders the runs,
   frames and autoencoder were written to.
 
-  How each row was made (seeds s = 0, 1, 2, and 3, 4 for encoded_tile_pp1; each run with `logger=none hydra.run.dir=RUNS/<row>_s<s>`),
+  How each row was made (seeds s = 0, 1, 2, and 3, 4 for encoded_tile_pp1, 0 and 1 for pixels_drq_tile_pp1; each run with `logger=none hydra.run.dir=RUNS/<row>_s<s>`),
   from a frozen tree at 0bdbac6:
 
   ```bash
@@ -40,6 +40,10 @@ notes: |
       algo.preact_penalty=3.0 seed=$s                                                     # encoded_tile_pp3_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty \
       algo.preact_penalty=0.3 seed=$s                                                     # encoded_tile_pp03_s$s
+  # the raw CNN (DrQ recipe) with the tile penalty and the pre-tanh penalty, seeds 0 and 1: 15,000 steps, the
+  # budget `+recipe=pixels_drq` had then (it inherited the plain pixel recipe's; it now sets its own 35,000).
+  # `train.total_steps=35000 train.resume=true` with the same overrides continues one, replay included
+  python scripts/train.py +recipe=pixels_drq reward=driving_tile_penalty algo.preact_penalty=1.0 seed=$s  # pixels_drq_tile_pp1_s$s
   python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
   ```
 
@@ -68,6 +72,7 @@ rows:
   "Encoded TD3 (recipe, pre-tanh penalty 1.0), lane reward": [encoded_pp1_s0, encoded_pp1_s1, encoded_pp1_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 3.0), tile penalty": [encoded_tile_pp3_s0, encoded_tile_pp3_s1, encoded_tile_pp3_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 0.3), tile penalty": [encoded_tile_pp03_s0, encoded_tile_pp03_s1, encoded_tile_pp03_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0), tile penalty": [pixels_drq_tile_pp1_s0, pixels_drq_tile_pp1_s1]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
     "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
@@ -125,8 +130,7 @@ conclusions: |
   or 15,000-step ones. So the paper's claim (the tile penalty makes the agent leave the lane)
   holds for the reward's ranking, but what first stopped the recipe's agent was the saturated
   corner. One weight; the DrQ pixel tile-penalty seeds drove dead straight too, so the pixel
-  row is the next to try (not run here: at 0.9-1.3 pixel updates/s a 35,000-step run takes
-  4-6 hours on this CPU).
+  row was the next to try (below).
 
   **Two more weights, and the penalty on the lane recipe (added later, from a tree at
   4758774).** With the tile penalty, weight 3.0 laps in 40 / 60 / 60 % of the episodes (seeds
@@ -145,6 +149,20 @@ conclusions: |
   default: the recipe's lane reward is faster without it and its tile penalty is unreliable
   with it.
 
+  **The penalty on the raw CNN (DrQ recipe) with the tile penalty: no drive by 15,000 steps.**
+  Two seeds, 15,000 steps each (78-81 wall minutes, two at a time, 1.3-1.5 updates/s): the
+  actor never saturated (share 0.00 over training) and neither seed drove a clean lane metre
+  in any evaluation (5,000 / 10,000 / 15,000); best.pt (the 5,000-step one, a tie kept first)
+  leaves the road after 1.2 m in all 20 episodes (0 % of laps, |lateral| 11-14 cm). Neither
+  drives dead straight (|omega| 0.24 and 0.65 rad/s; two of the main report's three
+  unpenalised DrQ seeds drove off at |omega| 0), but at this budget the pixel agent only
+  learns the cheap exit, as the unpenalised DrQ seeds did (best.pt at 5,000 in all three of the main report's 35,000-step
+  runs). The encoded seeds that lapped began to at 10,000-15,000 steps; the pixel recipe on
+  the lane reward needed 30,000-35,000, so this budget cannot say whether the penalty helps
+  pixels: the runs stopped at 15,000 because `+recipe=pixels_drq` then inherited the plain
+  pixel recipe's budget (now its own 35,000; the two runs can be continued to it with
+  `train.total_steps=35000 train.resume=true`).
+
   The share of saturated components per run (RUNS as above):
 
   ```bash
@@ -152,7 +170,8 @@ conclusions: |
       paper_encoded_s0 paper_encoded_s1 paper_encoded_s2 paper_encoded_pp1_s0 paper_encoded_pp1_s1 paper_encoded_pp1_s2 encoded_s0 encoded_s1 encoded_s2 \
       encoded_tile_s0 encoded_tile_s1 encoded_tile_s2 encoded_tile_pp1_s0 encoded_tile_pp1_s1 encoded_tile_pp1_s2 \
       encoded_tile_pp1_s3 encoded_tile_pp1_s4 encoded_pp1_s0 encoded_pp1_s1 encoded_pp1_s2 \
-      encoded_tile_pp3_s0 encoded_tile_pp3_s1 encoded_tile_pp3_s2 encoded_tile_pp03_s0 encoded_tile_pp03_s1 encoded_tile_pp03_s2
+      encoded_tile_pp3_s0 encoded_tile_pp3_s1 encoded_tile_pp3_s2 encoded_tile_pp03_s0 encoded_tile_pp03_s1 encoded_tile_pp03_s2 \
+      pixels_drq_tile_pp1_s0 pixels_drq_tile_pp1_s1
   ```
 hydra:
   run:

@@ -77,6 +77,9 @@ def test_recipe_presets_compose(recipe):
     assert cfg.replay.save  # a resumed run gets its replay back
     if recipe == "pixels_drq":
         assert cfg.algo.augment_shift == 4 and cfg.replay.n_step == 3 and cfg.algo.shared_encoder
+        # the budget the reports trained it for: the plain pixel recipe's 15,000 stops it
+        # before it laps (best.pt came at 30,000-35,000)
+        assert cfg.train.total_steps == 35_000
     assert cfg.reward.terminal == "add" and cfg.reward.off_road_value == -10
     assert cfg.train.num_threads == 1 and cfg.eval.seed == 1_000_000
 
