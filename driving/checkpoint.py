@@ -44,9 +44,15 @@ log = logging.getLogger(__name__)
 _UNREADABLE = (RuntimeError, EOFError, OSError, pickle.UnpicklingError, zipfile.BadZipFile,
                ValueError, LookupError, TypeError, AttributeError, struct.error)
 
-# Settings a resumed run may change without making the saved weights wrong.
-RESUMABLE_KEYS = ("train.total_steps", "train.resume", "train.progress", "logger", "eval",
-                  "checkpoint", "device", "hydra")
+# Settings a resumed run may change without changing what it learns or how its best checkpoint
+# is chosen: the budget, threads and the loop's overlap, logging, checkpoint and evaluation
+# frequency, videos, the device. Not eval's criterion, seed, episode length or env (best.pt's
+# score would change its scale), nor train.num_envs (the replay's rings).
+RESUMABLE_KEYS = ("train.total_steps", "train.resume", "train.progress", "train.num_threads",
+                  "train.render_threads", "train.flush_denormal", "train.overlap",
+                  "train.asynchronous", "replay.save", "logger", "eval.every", "eval.episodes",
+                  "eval.final_episodes", "eval.video", "eval.video_fps", "eval.video_max_frames",
+                  "checkpoint", "device", "algo.device", "hydra")
 
 
 class CheckpointError(RuntimeError):

@@ -288,6 +288,18 @@ def test_augmented_pixel_update_runs_and_vectors_refuse_it():
         TD3Agent((10,), "vector", [-1.0, -1.0], [1.0, 1.0], augment_shift=4)
 
 
+def test_a_loaded_agent_draws_the_shifts_it_would_have_drawn():
+    """The DrQ shift generator is part of the agent's state: a resume does not replay the
+    run's first shifts."""
+    agent = TD3Agent(SMALL_IMAGE, "pixels", [0.0, -1.0], [1.0, 1.0], augment_shift=4)
+    agent.update(random_batch(SMALL_IMAGE))
+    state = agent.state_dict()
+    expected = torch.randint(0, 1000, (8,), generator=agent._augment_gen)
+    loaded = TD3Agent(SMALL_IMAGE, "pixels", [0.0, -1.0], [1.0, 1.0], augment_shift=4)
+    loaded.load_state_dict(state)
+    assert torch.equal(torch.randint(0, 1000, (8,), generator=loaded._augment_gen), expected)
+
+
 @pytest.mark.parametrize("penalty", [0.0, 0.5])
 def test_preact_penalty_pulls_a_saturated_actor_off_the_tanh_corner(penalty):
     # An actor pushed into the tanh's flat corner (last bias 6: tanh 0.99999) hardly moves

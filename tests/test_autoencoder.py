@@ -378,3 +378,32 @@ def test_an_encoded_run_folder_is_self_contained_and_movable(tmp_path):
     obs, _ = env.reset(seed=0)
     assert obs.shape == (64,) and env.action_space.contains(policy.act(obs))
     env.close()
+
+
+def test_another_encoder_is_refused_by_a_resume_and_by_a_run_that_lost_its_copy(tmp_path):
+    """A resume with a re-pretrained encoder is refused before it touches the run's copy; a
+    new run in the folder moves the old one aside with its copy; and a run whose own copy is
+    gone does not silently encode with a replaced file."""
+    from driving.checkpoint import CheckpointError
+    from driving.training.factory import make_env_from_run
+    from driving.training.workspace import Workspace
+
+    ckpt = save_model(tmp_path / "ae.pt")
+    run = tmp_path / "run"
+    Workspace(encoded_env_cfg(ckpt, "algo=td3", *TINY_TRAIN), run_dir=run).train()
+    original = (run / "autoencoder.pt").read_bytes()
+    torch.manual_seed(1)  # re-pretrained into the same file: other weights
+    checkpoint.save(ckpt, checkpoint_payload(ConvAutoencoder((60, 80, 3))))
+    assert Path(ckpt).read_bytes() != original
+    with pytest.raises(CheckpointError, match=r"obs\.sha256"):
+        Workspace(encoded_env_cfg(ckpt, "algo=td3", *TINY_TRAIN, "train.resume=true"),
+                  run_dir=run)
+    assert (run / "autoencoder.pt").read_bytes() == original
+    ws = Workspace(encoded_env_cfg(ckpt, "algo=td3", *TINY_TRAIN), run_dir=run)
+    (previous,) = (run / "previous").iterdir()
+    assert (previous / "autoencoder.pt").read_bytes() == original
+    assert (run / "autoencoder.pt").read_bytes() == Path(ckpt).read_bytes()
+    ws.close()
+    (previous / "autoencoder.pt").unlink()  # the old run's own copy is gone: obs.checkpoint
+    with pytest.raises(ValueError, match="is not the one it trained on"):
+        make_env_from_run(previous)

@@ -88,6 +88,10 @@ def test_recipe_presets_compose(recipe):
     ("train.total_steps=-5", "train.total_steps"), ("algo.batch_size=0", "algo.batch_size"),
     ("eval.every=0", "eval.every"), ("checkpoint.every=0", "checkpoint.every"),
     ("eval.episodes=0", "eval.episodes"), ("train.updates_per_step=-1", "train.updates_per_step"),
+    # each of these once passed and failed later, or silently meant something else
+    ("algo.dropout=1.5", "algo.dropout"), ("algo.noise_clip=-1", "algo.noise_clip"),
+    ("train.exploration.final=-0.2", "train.exploration.final"), ("seed=-1", "seed"),
+    ("eval.max_episode_steps=0", "eval.max_episode_steps"),
 ])
 def test_impossible_values_fail_before_anything_is_built(override, key, tmp_path):
     with pytest.raises(ValueError, match=key.replace(".", r"\.")):

@@ -281,6 +281,10 @@ def test_settings_a_resume_may_change_are_ignored_even_when_every_section_is_com
                          eval__every=50, logger__mode="disabled", checkpoint__every=10,
                          device="cuda", hydra__run={"dir": "outputs/b"})
     assert config_mismatch(run_config(), current, keys=None) == []
+    # but not how best.pt is chosen: another criterion, seed or episode length is another scale
+    assert config_mismatch(run_config(), run_config(eval__seed=5, eval__criterion="laps"),
+                           keys=None) == ["eval.criterion: (absent) -> 'laps'",
+                                          "eval.seed: (absent) -> 5"]
 
 
 def test_sections_outside_keys_are_not_compared_unless_asked():

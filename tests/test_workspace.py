@@ -120,6 +120,59 @@ def test_vector_resume_with_replay_and_rng(tmp_path):
     assert [r["step"] for r in read(tmp_path / "eval.jsonl")] == [100, 200, 300]
 
 
+RESUME = ("algo=ddpg", "algo.batch_size=16", "train.start_steps=50", "eval.episodes=1",
+          "eval.video=false", "replay.save=true")
+
+
+def test_a_resume_from_an_older_latest_pt_keeps_best_pt_s_score(tmp_path, caplog):
+    """latest.pt can predate the last best evaluation (evaluations every 50 steps, checkpoints
+    every 100, or a fallback to latest.prev.pt): its best score must not let a worse
+    evaluation replace best.pt. And a replay from another step than the checkpoint's warns."""
+    every = ("eval.every=50", "checkpoint.every=100")
+    Workspace(config(*RESUME, *every, "train.total_steps=200"), run_dir=tmp_path).train()
+    checkpoints = tmp_path / "checkpoints"
+    best = torch.load(checkpoints / "best.pt", weights_only=True)["best_score"]
+    latest = torch.load(checkpoints / "latest.pt", weights_only=True)
+    torch.save({**latest, "best_score": best - 100.0}, checkpoints / "latest.pt")
+    replay = torch.load(checkpoints / "replay.pt", weights_only=True)
+    torch.save({**replay, "step": 150}, checkpoints / "replay.pt")
+    with caplog.at_level("WARNING"):
+        ws = Workspace(config(*RESUME, *every, "train.total_steps=300", "train.resume=true"),
+                       run_dir=tmp_path)
+    assert ws.step == 200 and ws.best_score == best
+    assert "replay.pt holds the buffer of step 150" in caplog.text
+    ws.close()
+
+
+def test_a_resume_with_another_seed_or_warm_up_is_refused_naming_the_keys(tmp_path):
+    every = ("eval.every=100", "checkpoint.every=100")
+    Workspace(config(*RESUME, *every, "train.total_steps=100"), run_dir=tmp_path).train()
+    before = (tmp_path / "train.jsonl").read_bytes()
+    with pytest.raises(CheckpointError, match=r"seed: 0 -> 1\n  train\.start_steps: 50 -> 60"):
+        Workspace(config(*RESUME, *every, "seed=1", "train.start_steps=60", "train.resume=true"),
+                  run_dir=tmp_path)
+    assert (tmp_path / "train.jsonl").read_bytes() == before  # nothing written is lost
+    # what a resume may change: the budget, threads, evaluation frequency, videos
+    ws = Workspace(config(*RESUME, "eval.every=50", "checkpoint.every=100", "train.num_threads=2",
+                          "train.total_steps=150", "train.resume=true"), run_dir=tmp_path)
+    assert ws.step == 100
+    ws.close()
+
+
+def test_a_misspelt_checkpoint_is_an_error_and_an_autoencoder_is_not_a_policy(tmp_path):
+    from driving.training.factory import load_policy, resolve_checkpoint
+
+    Workspace(config(*RESUME, "eval.every=100", "checkpoint.every=100", "train.total_steps=100"),
+              run_dir=tmp_path).train()
+    assert resolve_checkpoint(tmp_path).name == "best.pt"
+    with pytest.raises(FileNotFoundError, match=r"no checkpoints/bset\.pt \(it holds \['best"):
+        resolve_checkpoint(tmp_path, "bset.pt")
+    (tmp_path / "checkpoints" / "best.pt").unlink()
+    assert resolve_checkpoint(tmp_path).name == "latest.pt"  # the default falls back, logged
+    with pytest.raises(CheckpointError, match=r"replay\.pt lacks \['agent', 'config'\]"):
+        load_policy(tmp_path / "checkpoints" / "replay.pt")
+
+
 def test_resume_without_checkpoint_starts_afresh(tmp_path):
     ws = Workspace(config("train.resume=true", "train.total_steps=10", "eval.video=false"),
                    run_dir=tmp_path)

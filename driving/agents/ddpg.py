@@ -243,6 +243,8 @@ class DDPGAgent:
             "actor_opt": self.actor_opt.state_dict(),
             "critic_opt": self.critic_opt.state_dict(),
             "num_updates": self.num_updates,
+            # DrQ's shifts: a resumed run draws the ones it would have drawn, not the first again
+            "augment_rng": self._augment_gen.get_state(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -250,3 +252,5 @@ class DDPGAgent:
                      "critic_target", "actor_opt", "critic_opt"):
             getattr(self, name).load_state_dict(state[name])
         self.num_updates = int(state["num_updates"])
+        if "augment_rng" in state:  # absent from checkpoints written before it was saved
+            self._augment_gen.set_state(state["augment_rng"])

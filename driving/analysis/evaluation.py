@@ -32,7 +32,8 @@ def markdown_row_table(rows: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
-def _policy_and_env(cfg: DictConfig) -> tuple[Any, Any, str]:
+def _policy_and_env(cfg: DictConfig) -> tuple[Any, Any, str, str | None]:
+    """(policy, env, name, the checkpoint file evaluated or None for an expert)."""
     kind = str(cfg.policy)
     if kind == "agent":
         if not cfg.run:
@@ -41,7 +42,7 @@ def _policy_and_env(cfg: DictConfig) -> tuple[Any, Any, str]:
         policy = load_policy(path)
         overrides = {**plain(cfg.get("env_kwargs")), **({"map": cfg.map} if cfg.map else {})}
         env = policy.make_env("rgb_array", cfg.max_episode_steps, **overrides)
-        return policy, env, str(cfg.name or Path(cfg.run).name)
+        return policy, env, str(cfg.name or Path(cfg.run).name), str(path)
     env_cfg = plain(cfg.env)
     if cfg.max_episode_steps is not None:
         env_cfg["max_episode_steps"] = int(cfg.max_episode_steps)
@@ -53,12 +54,12 @@ def _policy_and_env(cfg: DictConfig) -> tuple[Any, Any, str]:
                "random": lambda: RandomActions(int(cfg.seed))}
     if kind not in experts:
         raise ValueError(f"evaluate: policy={kind!r} is not agent, {', '.join(experts)}")
-    return ExpertPolicy(env, experts[kind]()), env, str(cfg.name or kind)
+    return ExpertPolicy(env, experts[kind]()), env, str(cfg.name or kind), None
 
 
 def evaluate_policy(cfg: DictConfig, out: Path) -> dict[str, float]:
     """Run cfg.episodes seeded episodes; write eval.json, eval.md and videos/ into `out`."""
-    policy, env, name = _policy_and_env(cfg)
+    policy, env, name, checkpoint_file = _policy_and_env(cfg)
     video = VideoRecorder(out / "videos", fps=30, max_frames=1000)
 
     def on_episode(k: int):
@@ -72,8 +73,8 @@ def evaluate_policy(cfg: DictConfig, out: Path) -> dict[str, float]:
         video.save()
     finally:
         env.close()
-    write_text(out / "eval.json", json.dumps({"name": name, "summary": summary, "episodes": records},
-                                             indent=1, default=float))
+    result = {"name": name, "checkpoint": checkpoint_file, "summary": summary, "episodes": records}
+    write_text(out / "eval.json", json.dumps(result, indent=1, default=float))
     table = markdown_row_table({name: summary})
     write_text(out / "eval.md", table + "\n")
     log.info("%s over %d episodes: success %.0f%%, return %.1f -> %s", name, len(records),

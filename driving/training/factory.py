@@ -27,11 +27,26 @@ AUTOENCODER_COPY = "autoencoder.pt"
 
 
 def run_obs(config: dict, run_dir: Path) -> dict:
-    """A saved run's obs node, its encoder pointing at the run folder's own copy when it has one."""
+    """A saved run's obs node, its encoder pointing at the run folder's own copy when it has one.
+
+    The encoder must be the one the run trained on: where the config records its sha256 (every
+    encoded run since the copy exists), another file (an autoencoder re-pretrained into the
+    same folder) is an error, not embeddings the policy never saw."""
     obs = dict(config.get("obs") or {})
+    if obs.get("kind") != "encoded":
+        return obs
     copy = run_dir / AUTOENCODER_COPY
-    if obs.get("kind") == "encoded" and copy.is_file():
+    if copy.is_file():
         obs["checkpoint"] = str(copy)
+    expected = obs.get("sha256")
+    if expected and obs.get("checkpoint") and Path(obs["checkpoint"]).is_file():
+        from driving.files import file_sha256
+
+        if file_sha256(obs["checkpoint"]) != expected:
+            raise ValueError(
+                f"run {run_dir}: its encoder {obs['checkpoint']} is not the one it trained on "
+                f"(obs.sha256 {expected[:12]}...): the autoencoder was replaced since; put the "
+                f"run's own encoder back as {copy}")
     return obs
 
 
@@ -166,13 +181,21 @@ class LoadedPolicy:
 
 
 def resolve_checkpoint(path: str | Path, name: str = "best.pt") -> Path:
-    """A checkpoint file, or a run folder's checkpoints/<name> (latest.pt if it has no best.pt)."""
+    """A checkpoint file, or a run folder's checkpoints/<name>. Only the default best.pt falls
+    back to latest.pt (a run stopped before its first evaluation has none), with a log line;
+    any other name must exist, so a typo is an error, not another checkpoint evaluated."""
     path = Path(path)
     if path.is_dir():
-        for candidate in (path / "checkpoints" / name, path / "checkpoints" / "latest.pt"):
-            if candidate.is_file():
-                return candidate
-        raise FileNotFoundError(f"run folder {path} holds no checkpoints/{name} or latest.pt")
+        wanted = path / "checkpoints" / name
+        if wanted.is_file():
+            return wanted
+        latest = path / "checkpoints" / "latest.pt"
+        if name == "best.pt" and latest.is_file():
+            log.info("run folder %s has no checkpoints/best.pt: using %s", path, latest)
+            return latest
+        held = sorted(p.name for p in (path / "checkpoints").glob("*.pt"))
+        raise FileNotFoundError(f"run folder {path} holds no checkpoints/{name} (it holds "
+                                f"{held or 'no checkpoints'})")
     return path
 
 
@@ -181,8 +204,11 @@ def load_policy(checkpoint_or_run_dir: str | Path, device: str = "cpu") -> Loade
     from driving import checkpoint
 
     path = resolve_checkpoint(checkpoint_or_run_dir)
-    state = checkpoint.load(path)
+    state = checkpoint.load(path, keys=("agent", "config"))  # not an autoencoder's or replay.pt
     config = state["config"]
+    if not isinstance(config, dict) or "algo" not in config:
+        raise checkpoint.CheckpointError(f"checkpoint {path}: its config has no algo node, so it "
+                                         "is not a training run's checkpoint")
     from hydra.utils import instantiate
 
     # The workspace saved the algo node with its spaces filled in: no env is needed.
@@ -196,4 +222,5 @@ def make_env_from_run(run_dir: str | Path, render_mode: str | None = None, **env
     from driving import checkpoint
 
     path = resolve_checkpoint(run_dir)
-    return run_env(checkpoint.load(path)["config"], path.parent.parent, render_mode, None, **env_kwargs)
+    config = checkpoint.load(path, keys=("config",))["config"]
+    return run_env(config, path.parent.parent, render_mode, None, **env_kwargs)

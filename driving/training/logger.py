@@ -15,9 +15,10 @@ A run folder holds one history, never two mixed:
 - A new run (`resume_step=None`, which includes a resume whose checkpoint is
   gone) in a folder that already holds a history moves it aside, into
   `previous/<YYYYmmdd-HHMMSS>/`, with a warning, and starts empty. What moves
-  is `HISTORY`: the records, the wandb run id, and `checkpoints/` and `videos/`,
-  because an old checkpoint left in place would become the new run's fallback
-  (latest.prev.pt) and eval records name their videos by relative path. Nothing
+  is `HISTORY`: the records, the wandb run id, `checkpoints/`, `videos/` and an
+  encoded run's `autoencoder.pt`, because an old checkpoint left in place would
+  become the new run's fallback (latest.prev.pt), eval records name their videos
+  by relative path and the old checkpoints need their own encoder. Nothing
   is deleted; moving it back by hand restores the old run.
 """
 
@@ -39,7 +40,9 @@ log = logging.getLogger(__name__)
 
 KINDS = ("train", "eval")
 # What one run leaves in its folder and a new run must not inherit (see the docstring).
-HISTORY = ("train.jsonl", "eval.jsonl", "wandb_id.txt", "checkpoints", "videos")
+# autoencoder.pt: an encoded run's copy of its encoder (factory.AUTOENCODER_COPY), which its
+# checkpoints need.
+HISTORY = ("train.jsonl", "eval.jsonl", "wandb_id.txt", "checkpoints", "videos", "autoencoder.pt")
 
 
 def _clean(value: Any) -> Any:

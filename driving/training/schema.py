@@ -205,11 +205,13 @@ ConfigStore.instance().store(name="train_schema", node=RunSchema)
 
 _POSITIVE = ("train.total_steps", "eval.every", "eval.episodes", "checkpoint.every",
              "replay.capacity", "algo.batch_size", "train.num_envs", "train.num_threads",
-             "algo.policy_delay", "eval.video_fps", "replay.n_step")
+             "algo.policy_delay", "eval.video_fps", "replay.n_step", "eval.max_episode_steps",
+             "env.max_episode_steps")
 _NON_NEGATIVE = ("train.start_steps", "train.updates_per_step", "eval.final_episodes",
                  "train.exploration.decay_steps", "algo.exploration_noise", "algo.actor_lr",
                  "algo.critic_lr", "algo.tau", "algo.dropout", "train.warmup.noise",
-                 "algo.augment_shift", "algo.preact_penalty")
+                 "algo.augment_shift", "algo.preact_penalty", "algo.policy_noise", "algo.noise_clip",
+                 "train.exploration.final", "seed", "eval.seed")
 
 
 def validate(cfg: DictConfig) -> None:
@@ -227,6 +229,8 @@ def validate(cfg: DictConfig) -> None:
             raise ValueError(f"config: {key} must be >= 0, got {get(key)}")
     if not 0 < get("algo.discount") <= 1:
         raise ValueError(f"config: algo.discount must be in (0, 1], got {get('algo.discount')}")
+    if get("algo.dropout") is not None and not get("algo.dropout") < 1:
+        raise ValueError(f"config: algo.dropout must be in [0, 1), got {get('algo.dropout')}")
     if not 0 < get("algo.tau") <= 1:
         raise ValueError(f"config: algo.tau must be in (0, 1], got {get('algo.tau')}")
     if get("algo.bf16") is not None:

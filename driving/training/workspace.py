@@ -39,7 +39,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from driving import checkpoint
 from driving.agents.networks import obs_kind
-from driving.files import write_text
+from driving.files import file_sha256, write_text
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
@@ -67,15 +67,15 @@ def set_global_state(seed: int, num_threads: int, flush_denormal: bool = True) -
     torch.manual_seed(seed)
 
 
-def copy_autoencoder(checkpoint_path: str, run_dir: Path) -> str:
+def copy_autoencoder(checkpoint_path: str, run_dir: Path, digest: str | None = None) -> str:
     """Copy the frozen encoder's checkpoint into the run folder (autoencoder.pt), so the run is
-    self-contained and movable; return its sha256, which the saved config records."""
-    import hashlib
+    self-contained and movable; return its sha256 (`digest` where the caller has it), which
+    the saved config records. Atomic: a crash leaves the old copy or the new one."""
     import shutil
 
     source, copy = Path(checkpoint_path), run_dir / AUTOENCODER_COPY
-    digest = hashlib.sha256(source.read_bytes()).hexdigest()
-    if not copy.exists() or hashlib.sha256(copy.read_bytes()).hexdigest() != digest:
+    digest = digest or file_sha256(source)
+    if not copy.exists() or file_sha256(copy) != digest:
         tmp = copy.with_suffix(".tmp")
         shutil.copyfile(source, tmp)
         os.replace(tmp, copy)
@@ -120,8 +120,8 @@ class Workspace:
         self.config["algo"].update(
             obs_shape=list(obs_space.shape), obs_kind=obs_kind(obs_space.shape, obs_space.dtype),
             action_low=self.agent.action_low.tolist(), action_high=self.agent.action_high.tolist())
-        if cfg.obs.kind == "encoded":
-            self.config["obs"]["sha256"] = copy_autoencoder(cfg.obs.checkpoint, self.run_dir)
+        if cfg.obs.kind == "encoded":  # copied below, once the run folder is known to be ours
+            self.config["obs"]["sha256"] = file_sha256(cfg.obs.checkpoint)
         self.replay = VectorReplay(t.num_envs, obs_space.shape, obs_space.dtype, action_space.shape[0],
                                    cfg.replay.capacity, seed=cfg.seed,
                                    n_step=int(cfg.replay.n_step), discount=float(cfg.algo.discount),
@@ -156,6 +156,11 @@ class Workspace:
                 log.warning("train.resume=true but %s does not exist: starting afresh",
                             self.checkpoint_path)
         self.logger = Logger(self.run_dir, cfg.logger, self.config, resume_step=resume_step)
+        # After the resume's config check (a resume with another encoder is refused before it
+        # touches the run's copy) and after the Logger moved an older run's history, its copy
+        # included, aside.
+        if cfg.obs.kind == "encoded":
+            copy_autoencoder(cfg.obs.checkpoint, self.run_dir, self.config["obs"]["sha256"])
         self.video = VideoRecorder(self.run_dir / "videos" if cfg.eval.video else None,
                                    fps=cfg.eval.video_fps, max_frames=cfg.eval.video_max_frames)
 
@@ -331,6 +336,7 @@ class Workspace:
             "rng": checkpoint.rng_state(),
             "replay_rng": self.replay.rng_state(),
             "action_space_rng": self.envs.action_space.np_random.bit_generator.state,
+            "warmup_rng": self.warmup_rng.bit_generator.state,
             "config": self.config,
         }
         path = checkpoint.save(path or self.checkpoint_path, payload,
@@ -338,14 +344,18 @@ class Workspace:
         if path == self.checkpoint_path:
             self.last_save_step = self.step
             if self.cfg.replay.save:
-                checkpoint.save(self.replay_path, self.replay.state_dict(), keep_previous=False)
+                # The step says which checkpoint the buffer belongs to (see load).
+                checkpoint.save(self.replay_path, {**self.replay.state_dict(), "step": self.step},
+                                keep_previous=False)
         if not quiet:
             log.info("checkpoint at step %d: %s", self.step, path)
         return path
 
     def load(self) -> None:
         state, path = checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
-        mismatch = checkpoint.config_mismatch(state["config"], self.config)
+        # Every section: the seed, the warm-up, exploration and replay settings shape the run
+        # as much as the weights do; what may change is checkpoint.RESUMABLE_KEYS.
+        mismatch = checkpoint.config_mismatch(state["config"], self.config, keys=None)
         if mismatch:
             raise checkpoint.CheckpointError(
                 f"checkpoint {path} was trained with another config; differences "
@@ -353,17 +363,40 @@ class Workspace:
         self.agent.load_state_dict(state["agent"])
         self.step, self.episode = int(state["step"]), int(state["episode"])
         self.last_eval, self.best_score = float(state["last_eval"]), float(state["best_score"])
+        self.best_score = max(self.best_score, self._saved_best_score())
         self.last_eval_step = int(state["last_eval_step"])
         checkpoint.set_rng_state(state["rng"])
         self.replay.set_rng_state(state["replay_rng"])
         self.envs.action_space.np_random.bit_generator.state = state["action_space_rng"]
+        if "warmup_rng" in state:  # checkpoints before it was saved draw the warm-up afresh
+            self.warmup_rng.bit_generator.state = state["warmup_rng"]
         if self.replay_path.exists():
-            self.replay.load_state_dict(checkpoint.load(self.replay_path))
+            replay = checkpoint.load(self.replay_path)
+            saved_step = replay.get("step")
+            if saved_step is not None and int(saved_step) != self.step:
+                log.warning("%s holds the buffer of step %d, the checkpoint %s step %d (a crash "
+                            "between the two writes, or a fallback to the previous checkpoint): "
+                            "continuing with it", self.replay_path, int(saved_step), path,
+                            self.step)
+            self.replay.load_state_dict(replay)
             log.info("resumed replay buffer: %d transitions", len(self.replay))
         else:
             log.warning("resuming without a saved replay buffer (%s does not exist; "
                         "replay.save=true writes it): it refills from empty", self.replay_path)
         log.info("resumed %s at step %d", path, self.step)
+
+    def _saved_best_score(self) -> float:
+        """best.pt's score: latest.pt can be older than the last best evaluation (eval.every
+        below checkpoint.every, or a fallback to latest.prev.pt), and a resume must not let a
+        worse evaluation replace best.pt."""
+        if not self.best_path.is_file():
+            return -math.inf
+        try:
+            return float(checkpoint.load(self.best_path, keys=("best_score",))["best_score"])
+        except checkpoint.CheckpointError as err:
+            log.warning("%s; the next evaluation that beats latest.pt's best score replaces it",
+                        err)
+            return -math.inf
 
     def close(self) -> None:
         self.logger.close()
