@@ -54,6 +54,8 @@ class StepState:
     """(i, j) = (column, row) of the tile under the robot, None off the map."""
     new_tile: bool = False
     """True when this step entered a different tile than the previous step."""
+    prev_tile: tuple[int, int] | None = None
+    """The previous step's tile (at the first step: the start tile; None at reset or off the map)."""
     collided: bool = False
     """The robot footprint overlaps an obstacle footprint."""
     off_road: bool = False

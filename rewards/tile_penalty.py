@@ -16,9 +16,9 @@ What "visited" and N mean is not pinned down by the paper, so here it is:
   reads `new_tile` only on the first step after reset). Steps off the map
   (tile None) are worth T = 0, and coming back counts as an entry.
 * The *start tile* is counted as visited at reset and never pays R: the robot
-  did nothing to reach it. The first state after reset names it, unless that
+  did nothing to reach it. The first state after reset names it, or, where that
   state has `new_tile` set (the first step already crossed into another tile,
-  which then is a genuine entry and pays R).
+  which then is a genuine entry and pays R), its `prev_tile`.
 * mode "every_step" (default): T is paid on every step. The first step on a
   tile never visited this episode pays R; every other step pays -N, where N is
   the number of steps already spent on that tile this episode (all visits
@@ -75,10 +75,13 @@ class TileVisits:
         tile = None if state.tile is None else (int(state.tile[0]), int(state.tile[1]))
         if self._at_start:
             self._at_start = False
-            if tile is not None and not state.new_tile:
-                # Placed there by reset: visited, but not earned.
-                self._entries[tile] = 1
-                self._prev_tile = tile
+            # The tile reset placed the robot on: visited, but not earned. Where the first step
+            # already crossed into another tile, that is the previous step's.
+            start = tile if not state.new_tile else state.prev_tile
+            if start is not None:
+                start = (int(start[0]), int(start[1]))
+                self._entries[start] = 1
+                self._prev_tile = start
         if tile is None:
             self._prev_tile = None
             return 0.0

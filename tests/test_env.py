@@ -99,6 +99,33 @@ def test_collision_terminates():
     e.close()
 
 
+def test_a_large_object_collides_wherever_its_footprint_is_touched():
+    """A house 0.75 m across: the robot touches it with its axle point up to about 0.55 m
+    from the house's centre (a fixed 0.5 m cut-off let it drive through the corners)."""
+    from driving.sim.collision import boxes_overlap
+    from driving.sim.robot import footprint_corners
+    from driving.world.map import parse_map
+
+    house = parse_map({"tile_size": 0.585, "tiles": [["grass", "straight/N", "grass"]] * 6,
+                       "objects": [{"kind": "house", "pos": [1.5, 3.0], "rotate": 30,
+                                    "height": 0.5}]})
+    e = gym.make(ENV_ID, map=house, observation="state")
+    env = e.unwrapped
+    (box,), (hx, hy) = env._obj_boxes, env._obj_centres[0]
+    robot = env.robot
+    rng = np.random.default_rng(0)
+    touched_far = 0
+    for _ in range(3000):
+        x, y, heading = hx + rng.uniform(-0.9, 0.9), hy + rng.uniform(-0.9, 0.9), rng.uniform(-4, 4)
+        corners = np.array(footprint_corners(x, y, heading, robot.length, robot.width,
+                                             robot.footprint_offset))
+        touches = boxes_overlap(corners, box)
+        assert env._collides(x, y, heading) == touches, (x - hx, y - hy, heading)
+        touched_far += touches and math.hypot(x - hx, y - hy) > 0.5
+    assert touched_far > 0  # the poses a 0.5 m cut-off missed were among them
+    e.close()
+
+
 def test_action_modes_and_bad_config():
     e = gym.make(ENV_ID, map="loop", action_mode="velocity_steering")
     assert e.action_space.low.tolist() == [0.0, -1.0]
@@ -108,6 +135,8 @@ def test_action_modes_and_bad_config():
     e.close()
     with pytest.raises(ValueError, match="env.action_mode"):
         gym.make(ENV_ID, action_mode="torque")
+    with pytest.raises(ValueError, match=r"env.wheel_low/wheel_high \(0.25, 0.75\) bound"):
+        gym.make(ENV_ID, action_mode="velocity_steering", wheel_low=0.25, wheel_high=0.75)
     with pytest.raises(ValueError, match=r"env.render: unknown field\(s\) \['backnd'\]"):
         gym.make(ENV_ID, render={"backnd": "egl"})
     with pytest.raises(ValueError, match="render.backend"):
@@ -216,3 +245,15 @@ def test_envs_in_one_process_do_not_blank_each_other():
     obs, _ = b.reset(seed=0)
     assert obs.mean() > 50 and np.abs(obs.astype(int) - ref).mean() < 1.0
     b.close()
+
+
+def test_the_step_state_reports_the_episode_limit_the_config_set():
+    """The TimeLimit wraps the env, which cannot see it: the factory tells it, so rewards
+    reading StepState.max_steps get the config's limit, not the registration's 500."""
+    from driving.training.factory import make_env
+
+    e = make_env({"id": ENV_ID, "max_episode_steps": 1000, "kwargs": {"map": "loop"}},
+                 obs_cfg={"kind": "state"})
+    e.reset(seed=0)
+    assert e.step(np.array([0.5, 0.5], np.float32))[4]["max_steps"] == 1000
+    e.close()

@@ -49,6 +49,35 @@ def test_pd_controller_completes_laps_and_stays_in_lane():
     env.close()
 
 
+def test_out_and_back_over_most_of_the_loop_is_no_lap():
+    """Driving out over more than half the loop's tiles, turning round and driving back into
+    the start tile visits enough tiles and gains lane metres both ways (the lane pose follows
+    the heading), but goes nowhere: no lap. The same drive continued round is one."""
+    env = gym.make("duckdrive/LaneFollowing-v0", map="loop", max_episode_steps=2000)
+    pol = ExpertPolicy(env, LaneFollowingController(speed=0.7))
+    obs, first = env.reset(seed=1)
+    need = env.unwrapped.map.drivable_tiles()
+    infos, tiles = [], {first["tile"]}
+    while len(tiles) < 0.75 * len(need) + 1:  # out over three quarters of the loop
+        obs, _, term, trunc, info = env.step(pol(obs))
+        assert not (term or trunc)
+        infos.append(info)
+        tiles.add(info["tile"])
+    back = [{**info, "heading": info["heading"] + math.pi} for info in reversed(infos[:-1])]
+    metrics = LaneMetrics()
+    metrics.begin(env, first)
+    for info in [*infos, *back, {**first, "heading": first["heading"] + math.pi}]:
+        metrics.step(env, info)
+    out_and_back = metrics.end(env, infos[-1], False)
+    assert out_and_back["tiles_visited"] >= 0.75 * len(need)
+    assert out_and_back["lane_distance_m"] > 3.0 and out_and_back["net_lane_distance_m"] < 0.3
+    assert out_and_back["laps"] == 0 and out_and_back["success"] == 0
+    # driven on round instead, the same start counts one lap when it comes back
+    s, _ = evaluate(env, pol, episodes=1, seed=1)
+    assert s["laps"] >= 1
+    env.close()
+
+
 def test_circles_gain_lane_metres_but_no_net_lane_metres():
     """The lane pose follows the heading, so each half of a circle counts as driving along
     one of the two lanes; net_lane_distance_m keeps the start's direction and cancels them."""

@@ -220,8 +220,11 @@ def test_tile_bookkeeping_resets_between_episodes():
 def test_tile_first_step_crossing_pays_r():
     # The first step already entered another tile: a genuine entry.
     term = TileVisits(R=500.0)
-    assert term(tile_step((2, 3), new_tile=True)) == 500.0
+    assert term(tile_step((2, 3), new_tile=True, prev_tile=(3, 3))) == 500.0
     assert term(tile_step((2, 3))) == -1.0
+    # and the tile it left is the start tile: coming back to it is a revisit, never R
+    assert term(tile_step((3, 3), new_tile=True)) == -0.0
+    assert term.tile_entries == {(3, 3): 2, (2, 3): 1}
 
 
 def test_tile_off_map_pays_nothing_and_return_is_an_entry():

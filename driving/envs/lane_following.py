@@ -151,6 +151,10 @@ class LaneFollowingEnv(gym.Env):
             raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
         if not (-1.0 <= wheel_low < wheel_high <= 1.0):
             raise ValueError(f"env.wheel_low/wheel_high: need -1 <= low < high <= 1, got {wheel_low}, {wheel_high}")
+        if action_mode != "wheels" and (wheel_low, wheel_high) != (0.0, 1.0):
+            raise ValueError(f"env.wheel_low/wheel_high ({wheel_low}, {wheel_high}) bound the wheel "
+                             f"commands of action_mode=wheels; action_mode={action_mode} commands "
+                             "(v, steering) and would ignore them (a speed floor would silently go)")
         if frame_skip < 1:
             raise ValueError(f"env.frame_skip: must be >= 1, got {frame_skip}")
         if observation not in OBSERVATIONS:
@@ -197,6 +201,12 @@ class LaneFollowingEnv(gym.Env):
         self._obj_boxes = [np.array(footprint_corners(o.x, o.y, o.heading, *o.footprint)) for o in objs]
         self._obj_centres = np.array([[o.x, o.y] for o in objs]).reshape(-1, 2)
         self._obj_radii = np.array([SAFETY_RAD_MULT * max(o.footprint) / 2 for o in objs])
+        # How far an object's centre can be from the robot's axle point with the two
+        # footprints still touching: its half-diagonal plus the robot's farthest corner
+        # (a fixed cut-off let large or scaled objects, a house, be driven through).
+        robot_reach = max(math.hypot(cx, cy) for cx, cy in footprint_corners(
+            0.0, 0.0, 0.0, self.robot.length, self.robot.width, self.robot.footprint_offset))
+        self._obj_reach = np.array([math.hypot(*o.footprint) / 2 + robot_reach for o in objs])
         self._agent_radius = SAFETY_RAD_MULT * max(self.robot.length, self.robot.width) / 2
 
     def _checked_start_tile(self, start_tile) -> tuple[int, int] | None:
@@ -246,7 +256,7 @@ class LaneFollowingEnv(gym.Env):
         robot = np.array(footprint_corners(x, y, heading, self.robot.length, self.robot.width,
                                            self.robot.footprint_offset))
         if self._obj_boxes:
-            near = np.linalg.norm(self._obj_centres - np.array([x, y]), axis=1) < 0.5
+            near = np.linalg.norm(self._obj_centres - np.array([x, y]), axis=1) <= self._obj_reach
             if any(boxes_overlap(robot, self._obj_boxes[k]) for k in np.flatnonzero(near)):
                 return "static"
         if any(boxes_overlap(robot, box) for box in self.movers.boxes()):
@@ -332,11 +342,11 @@ class LaneFollowingEnv(gym.Env):
         self._progress += progress
         directed = (self._travel.step((x0, y0), (x, y), self.state.heading)
                     if self._travel is not None else 0.0)
-        tile = self.map.tile_at(x, y)
-        new_tile = tile != self._tile
+        tile, prev_tile = self.map.tile_at(x, y), self._tile
+        new_tile = tile != prev_tile
         self._tile = tile
         state = self._make_state(lp, (wl, wr), tuple(float(a) for a in action), progress,
-                                 new_tile, collided, off_road, directed)
+                                 new_tile, collided, off_road, directed, prev_tile)
         total, terms = self.reward.compute(state)
         self._last = state
         obs = self._observe()
@@ -347,7 +357,8 @@ class LaneFollowingEnv(gym.Env):
             self.scene.move(self.scene.object_ids[m.index], m.x, m.y, m.heading)
 
     def _make_state(self, lp: LanePose | None, wheels, action, progress, new_tile, collided,
-                    off_road, directed_progress: float = 0.0) -> StepState:
+                    off_road, directed_progress: float = 0.0,
+                    prev_tile: tuple[int, int] | None = None) -> StepState:
         s = self.state
         centres, radii = self._obj_centres, self._obj_radii
         if self.movers.movers:
@@ -362,13 +373,19 @@ class LaneFollowingEnv(gym.Env):
         return StepState(step=self._steps, dt=self.dt * self.frame_skip, x=s.x, y=s.y,
                          heading=s.heading, v=s.v, omega=s.omega, wheels=tuple(wheels),
                          action=action, progress=progress, directed_progress=directed_progress,
-                         tile=self._tile, new_tile=new_tile,
+                         tile=self._tile, new_tile=new_tile, prev_tile=prev_tile,
                          collided=collided, off_road=off_road, proximity_penalty=prox,
                          max_steps=self._max_steps, **lane)
 
+    episode_limit: int | None = None
+    """The TimeLimit's step limit, which the env cannot see from inside: the factory sets it
+    (driving.training.factory.make_env); StepState.max_steps reports it."""
+
     @property
     def _max_steps(self) -> int:
-        """The episode limit the registration's TimeLimit applies (500 by default)."""
+        """The episode limit: episode_limit, else the spec's, else the registration's 500."""
+        if self.episode_limit:
+            return int(self.episode_limit)
         spec = getattr(self, "spec", None)
         return int(spec.max_episode_steps) if spec is not None and spec.max_episode_steps else 500
 

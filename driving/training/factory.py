@@ -59,6 +59,15 @@ def plain(node: Any) -> dict:
     return dict(node)
 
 
+def _time_limit(env: gym.Env) -> int | None:
+    """The step limit of the TimeLimit among an env's wrappers (None without one)."""
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, gym.wrappers.TimeLimit):
+            return int(env._max_episode_steps)
+        env = env.env
+    return None
+
+
 def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
              render_mode: str | None = None) -> gym.Env:
     """A ready env.
@@ -92,6 +101,8 @@ def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
     if env_cfg.get("max_episode_steps"):
         make_kwargs["max_episode_steps"] = int(env_cfg["max_episode_steps"])
     env = gym.make(env_id, render_mode=render_mode, **make_kwargs, **kwargs)
+    if hasattr(env.unwrapped, "episode_limit"):  # the lane env reports it in StepState.max_steps
+        env.unwrapped.episode_limit = _time_limit(env)
     space = env.observation_space
     if kind == "vector" and not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
         raise ValueError(f"obs=vector: {env_id} has no vector observation (its observation space is "

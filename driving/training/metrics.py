@@ -82,6 +82,13 @@ def lap_min_tiles(n_drivable: int) -> int:
     return max(3, math.ceil(0.5 * n_drivable))
 
 
+LAP_MIN_TRAVEL = 0.5
+"""A lap must also travel, in one direction, at least this many tile lengths per distinct tile
+it covered (net metres of DirectionOfTravel since the last time it entered the start tile): a
+loop travels about one tile length or more per tile it covers, out and back along the same
+tiles nearly none, so a U-turn half-way round and the drive back to the start is no lap."""
+
+
 class LaneMetrics:
     """How well the robot drives, not just its reward: the paper's spinning policy scores
     well on reward and zero here.
@@ -94,7 +101,8 @@ class LaneMetrics:
     and driving on the other way still counts), clean_net_lane_distance_m (the same, 0 for an
     episode that terminated: a best-checkpoint criterion that a circling policy cannot game,
     `eval.criterion=clean_net_lane_distance_m`), path_length_m,
-    tiles_visited, laps, mean/median |lateral| and |heading error| while on the lane,
+    tiles_visited, laps (entries into the start tile after covering half the map's tiles
+    and travelling round them, not out and back: LAP_MIN_TRAVEL), mean/median |lateral| and |heading error| while on the lane,
     off_lane_steps, collided, off_road, mean_abs_omega (rad/s),
     net_displacement_per_step_m (near 0 with a high |omega|: spinning), survival_time_s,
     centred_lane_distance_m (clean lane metres, each step's progress weighted by
@@ -123,6 +131,8 @@ class LaneMetrics:
         self.start_xy = self.prev_xy = np.array([info["x"], info["y"]])
         self.start_tile = self.prev_tile = info["tile"]
         self.visited, self.since_lap = {self.start_tile}, set()
+        self.tile_size = float(env.unwrapped.map.tile_size)
+        self.mark_lane_m = self.mark_directed_m = 0.0  # at the last entry into the start tile
         self.lateral, self.heading, self.omega = [], [], []
         self.lane_m = self.path_m = self.centred_m = self.directed_m = 0.0
         self.laps = self.off_lane = self.steps = 0
@@ -148,9 +158,12 @@ class LaneMetrics:
         if tile is not None and tile != self.prev_tile:
             self.visited.add(tile)
             if tile == self.start_tile:
-                if len(self.since_lap) >= self.need and self.lane_m > 0:
+                travelled = abs(self.directed_m - self.mark_directed_m)
+                if (len(self.since_lap) >= self.need and self.lane_m > self.mark_lane_m
+                        and travelled >= LAP_MIN_TRAVEL * self.tile_size * len(self.since_lap)):
                     self.laps += 1
                 self.since_lap = set()
+                self.mark_lane_m, self.mark_directed_m = self.lane_m, self.directed_m
             else:
                 self.since_lap.add(tile)
         self.prev_tile = tile
