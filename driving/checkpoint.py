@@ -152,7 +152,8 @@ _short.maxstring, _short.maxother, _short.maxlist, _short.maxdict = 80, 80, 8, 6
 
 def config_mismatch(saved: Mapping[str, Any], current: Mapping[str, Any],
                     keys: Sequence[str] | None = ("algo", "obs", "env", "reward"),
-                    ignore: Sequence[str] = RESUMABLE_KEYS) -> list[str]:
+                    ignore: Sequence[str] = RESUMABLE_KEYS,
+                    defaults: Mapping[str, Any] | None = None) -> list[str]:
     """What differs between a checkpoint's resolved config and this run's, one line each.
 
     Compares the top-level sections `keys` (every section of either where None),
@@ -160,8 +161,13 @@ def config_mismatch(saved: Mapping[str, Any], current: Mapping[str, Any],
     (saved -> current; `(absent)` where one side lacks the key). Keys under `ignore`
     (dotted prefixes, RESUMABLE_KEYS by default) may change on resume and are skipped,
     as are values still `???` on either side (compare after filling them). Lists are
-    compared whole. An empty list means the weights fit this run.
+    compared whole. `defaults` (a config of the schema's defaults): a key the checkpoint
+    lacks is no difference where this run keeps its default (a setting added since, left
+    off, is what the old code did). An empty list means the weights fit this run.
     """
+    flat_defaults: dict[str, Any] = {}
+    if defaults is not None:
+        _flatten(defaults, "", flat_defaults)
     sections = sorted(set(saved) | set(current)) if keys is None else list(keys)
     flat_saved: dict[str, Any] = {}
     flat_current: dict[str, Any] = {}
@@ -177,10 +183,16 @@ def config_mismatch(saved: Mapping[str, Any], current: Mapping[str, Any],
         old, new = flat_saved.get(key, _ABSENT), flat_current.get(key, _ABSENT)
         if MISSING in (old, new):
             continue  # a `???` the workspace fills in at run time: nothing to compare yet
-        if (old == new and type(old) is type(new)) or _numbers_equal(old, new):
+        if _same(old, new):
+            continue
+        if old is _ABSENT and key in flat_defaults and _same(flat_defaults[key], new):
             continue
         lines.append(f"{key}: {_show(old)} -> {_show(new)}")
     return lines
+
+
+def _same(a: Any, b: Any) -> bool:
+    return (a == b and type(a) is type(b)) or _numbers_equal(a, b)
 
 
 def _numbers_equal(a: Any, b: Any) -> bool:

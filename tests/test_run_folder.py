@@ -287,6 +287,19 @@ def test_settings_a_resume_may_change_are_ignored_even_when_every_section_is_com
                                           "eval.seed: (absent) -> 5"]
 
 
+def test_a_setting_added_since_is_no_difference_while_it_keeps_its_default():
+    """A checkpoint written before a setting existed lacks it: resuming with the setting at
+    its default (what the old code did) is fine, with another value it is a difference."""
+    defaults = {"train": {"start_steps": 100, "warmup": {"policy": "random"}}}
+    current = run_config(train__warmup={"policy": "random"})
+    assert config_mismatch(run_config(), current, keys=None, defaults=defaults) == []
+    assert config_mismatch(run_config(), current, keys=None) == [
+        "train.warmup.policy: (absent) -> 'random'"]
+    expert = run_config(train__warmup={"policy": "expert"})
+    assert config_mismatch(run_config(), expert, keys=None, defaults=defaults) == [
+        "train.warmup.policy: (absent) -> 'expert'"]
+
+
 def test_sections_outside_keys_are_not_compared_unless_asked():
     current = run_config(train__start_steps=5, seed=1)
     assert config_mismatch(run_config(), current) == []

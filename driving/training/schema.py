@@ -203,6 +203,13 @@ class RunSchema:
 
 ConfigStore.instance().store(name="train_schema", node=RunSchema)
 
+
+def defaults() -> dict[str, Any]:
+    """The schema's default for every typed key, as a plain nested dict."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(OmegaConf.structured(RunSchema), resolve=False)  # type: ignore[return-value]
+
 _POSITIVE = ("train.total_steps", "eval.every", "eval.episodes", "checkpoint.every",
              "replay.capacity", "algo.batch_size", "train.num_envs", "train.num_threads",
              "algo.policy_delay", "eval.video_fps", "replay.n_step", "eval.max_episode_steps",

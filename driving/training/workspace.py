@@ -354,8 +354,11 @@ class Workspace:
     def load(self) -> None:
         state, path = checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
         # Every section: the seed, the warm-up, exploration and replay settings shape the run
-        # as much as the weights do; what may change is checkpoint.RESUMABLE_KEYS.
-        mismatch = checkpoint.config_mismatch(state["config"], self.config, keys=None)
+        # as much as the weights do; what may change is checkpoint.RESUMABLE_KEYS, and a
+        # setting added since the checkpoint was written may be absent from it if this run
+        # leaves it at its default.
+        mismatch = checkpoint.config_mismatch(state["config"], self.config, keys=None,
+                                              defaults=schema.defaults())
         if mismatch:
             raise checkpoint.CheckpointError(
                 f"checkpoint {path} was trained with another config; differences "
