@@ -63,6 +63,14 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     backfilled = json.loads(cache.read_text())
     assert {key: backfilled[key] for key in kept_configs} == kept_configs
     assert backfilled["summary"] == saved["summary"] and backfilled["episodes"] == saved["episodes"]
+    # A run resumed since, its best.pt unchanged: the cache keeps its numbers but takes the
+    # run's budget now (it reported the steps it had when it was written).
+    saved = json.loads(cache.read_text())
+    cache.write_text(json.dumps({**saved, "train_steps": 60}))
+    resumed = write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False,
+                           "t", "")
+    assert "| tiny state | 2 | 120 |" in resumed.read_text()
+    assert json.loads(cache.read_text())["summary"] == saved["summary"]
     # A cache written before a metric existed: its cell reads "-" until asked to refresh.
     saved = json.loads(cache.read_text())
     del saved["summary"]["net_lane_distance_m"]

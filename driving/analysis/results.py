@@ -102,8 +102,17 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
         saved = json.loads(cache.read_text())
         if (saved.get("protocol") == protocol and saved.get("identity", identity) == identity
                 and set(require) <= set(saved.get("summary", {}))):
+            changed = False
             if "env" not in saved or "reward" not in saved:  # written before they were kept:
                 saved.update(_configs(load_policy(path).config))  # the archive needs them
+                changed = True
+            # A run resumed since without a better evaluation keeps its best.pt (and so this
+            # cache) but trained longer: the budget and wall time are the run's now.
+            progress = {"train_steps": trained_steps(run), "wall_min": wall_minutes(run)}
+            if any(not _same_number(saved.get(k), v) for k, v in progress.items()):
+                saved.update(progress)
+                changed = True
+            if changed:
                 write_text(cache, json.dumps(saved, indent=1, default=float))
             return saved
     policy = load_policy(path)
@@ -118,6 +127,11 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
               "wall_min": wall_minutes(run), "summary": summary, "episodes": records}
     write_text(cache, json.dumps(result, indent=1, default=float))
     return result
+
+
+def _same_number(a: Any, b: Any) -> bool:
+    """a == b, NaN equal to NaN (a run without a log has a NaN wall time)."""
+    return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
 
 
 def _configs(config: dict) -> dict[str, Any]:
