@@ -40,10 +40,13 @@ notes: |
       algo.preact_penalty=3.0 seed=$s                                                     # encoded_tile_pp3_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt reward=driving_tile_penalty \
       algo.preact_penalty=0.3 seed=$s                                                     # encoded_tile_pp03_s$s
-  # the raw CNN (DrQ recipe) with the tile penalty and the pre-tanh penalty, seeds 0 and 1: 15,000 steps, the
-  # budget `+recipe=pixels_drq` had then (it inherited the plain pixel recipe's; it now sets its own 35,000).
-  # `train.total_steps=35000 train.resume=true` with the same overrides continues one, replay included
+  # the raw CNN (DrQ recipe) with the tile penalty and the pre-tanh penalty, seeds 0 and 1: first run to 15,000 steps
+  # (the budget `+recipe=pixels_drq` had then: it inherited the plain pixel recipe's; it now sets its own 35,000),
+  # then continued with the same overrides and `train.total_steps=35000 train.resume=true` (replay included)
   python scripts/train.py +recipe=pixels_drq reward=driving_tile_penalty algo.preact_penalty=1.0 seed=$s  # pixels_drq_tile_pp1_s$s
+  # later, from the same frozen tree: the recipe without the speed floor (the agent picks its speed)
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt env.kwargs.wheel_low=0.0 \
+      env.kwargs.wheel_high=1.0 seed=$s                                                   # encoded_free_s$s
   python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
   ```
 
@@ -54,6 +57,15 @@ notes: |
   min; with the tile penalty 0 % (off the road within 0.7 m); the state control 100 %, 28.2 m,
   1.8 cm, 9 ± 10 min; the paper's settings 0 % (1.1 m) with the lane reward and 100 % (27.5 m,
   weaving at 1.96 rad/s) with the tile penalty.
+
+  Laps are counted as `driving/training/metrics.py` counts them since ed5c605: an entry into
+  the start tile after covering half the map's tiles and travelling round them
+  (`LAP_MIN_TRAVEL`); before it, driving out over half the loop, turning and coming back also
+  counted. Every cached evaluation of this page was checked for it: an episode counted as a
+  lap with less than one lap's net lane metres (14 m) can change, and only five runs had one
+  (paper_encoded_s2, paper_encoded_tile_s2 and paper_encoded_pp1_s0-2). Evaluated again under
+  the new count, the first two are unchanged; the pre-tanh row's seeds 0 and 2 lost 1 and 6
+  laps of 20 (below), seed 1 none (its out-and-back episodes had ended off the road).
 refresh_missing_metrics: false
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
@@ -73,6 +85,7 @@ rows:
   "Encoded TD3 (recipe, pre-tanh penalty 3.0), tile penalty": [encoded_tile_pp3_s0, encoded_tile_pp3_s1, encoded_tile_pp3_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 0.3), tile penalty": [encoded_tile_pp03_s0, encoded_tile_pp03_s1, encoded_tile_pp03_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0), tile penalty": [pixels_drq_tile_pp1_s0, pixels_drq_tile_pp1_s1]
+  "Encoded TD3 (recipe, no speed floor: wheels in [0, 1]), lane reward": [encoded_free_s0, encoded_free_s1, encoded_free_s2]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
     "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
@@ -110,8 +123,10 @@ conclusions: |
   **A pre-tanh penalty (`algo.preact_penalty=1.0`) on the paper's settings: not a lever to
   keep.** It does what it is for: the share of action components past |0.99| over training
   fell to 0.01-0.02 (0.52-0.71 in the paper-settings runs without it; `actor_saturated` in
-  each run's train.jsonl). Laps went from 33 % (0/0/100) to 53 % (65/0/95) with intervals that
-  overlap almost entirely, while the driving got worse: |lateral| 21 cm against 7.5, 40 % of
+  each run's train.jsonl). Laps went from 33 % (0/0/100) to 42 % (60/0/65; 53 % and 65/0/95 under
+  the lap count before it required travel round the loop: seeds 0 and 2 drove out, turned
+  and came back in 1 and 6 of their episodes) with intervals that overlap almost entirely,
+  while the driving got worse: |lateral| 21 cm against 7.5, 40 % of
   episodes terminated against none, return -1689 against -514. The saturated corner is not
   what keeps the paper's settings from driving, and the saturation share is no failure sign
   by itself: the recipe's encoded agents, which lap in every episode, spent 70-80 % of their
@@ -149,19 +164,32 @@ conclusions: |
   default: the recipe's lane reward is faster without it and its tile penalty is unreliable
   with it.
 
-  **The penalty on the raw CNN (DrQ recipe) with the tile penalty: no drive by 15,000 steps.**
-  Two seeds, 15,000 steps each (78-81 wall minutes, two at a time, 1.3-1.5 updates/s): the
-  actor never saturated (share 0.00 over training) and neither seed drove a clean lane metre
-  in any evaluation (5,000 / 10,000 / 15,000); best.pt (the 5,000-step one, a tie kept first)
-  leaves the road after 1.2 m in all 20 episodes (0 % of laps, |lateral| 11-14 cm). Neither
-  drives dead straight (|omega| 0.24 and 0.65 rad/s; two of the main report's three
-  unpenalised DrQ seeds drove off at |omega| 0), but at this budget the pixel agent only
-  learns the cheap exit, as the unpenalised DrQ seeds did (best.pt at 5,000 in all three of the main report's 35,000-step
-  runs). The encoded seeds that lapped began to at 10,000-15,000 steps; the pixel recipe on
-  the lane reward needed 30,000-35,000, so this budget cannot say whether the penalty helps
-  pixels: the runs stopped at 15,000 because `+recipe=pixels_drq` then inherited the plain
-  pixel recipe's budget (now its own 35,000; the two runs can be continued to it with
-  `train.total_steps=35000 train.resume=true`).
+  **The penalty on the raw CNN (DrQ recipe) with the tile penalty: no drive in 35,000 steps.**
+  Two seeds, 35,000 steps each (the DrQ recipe's budget, about 214 wall minutes per run in three
+  processes: 15,000 steps, then resumed twice with `train.total_steps=35000 train.resume=true`,
+  replay included; two at a time, 1.3-1.5 updates/s): the actor never saturated (share 0.00
+  over all of training) and neither seed drove a clean lane metre at any of its seven
+  evaluations (5,000 to 35,000 steps). best.pt stayed the 5,000-step one (a tie kept first)
+  and leaves the road after 1.2 m in all 20 episodes (0 % of laps, |lateral| 11-14 cm). The
+  35,000-step checkpoints, evaluated the same way (`python scripts/evaluate.py
+  run=RUNS/pixels_drq_tile_pp1_s$s checkpoint=latest.pt`), do no better: off the road in all 20
+  episodes after 0.9 m (seed 0, |omega| 0.09 rad/s: nearly dead straight again) and 1.2 m
+  (seed 1, 0.39 rad/s), within 1.2-1.6 s. So the penalty that made four of five encoded
+  tile-penalty seeds lap does not make the pixel agent drive: from pixels the tile penalty's
+  cheap exit wins within 5,000 steps whether the actor saturates or not, as the paper found
+  (the unpenalised DrQ tile-penalty seeds of the main report: 5 / 0 / 0 % of laps, best.pt at
+  5,000 in all three).
+
+  **Without the speed floor the recipe's agent drives at top speed (3 seeds).** Wheels in
+  [0, 1] (`env.kwargs.wheel_low=0.0 env.kwargs.wheel_high=1.0`; the agent may stop, creep or
+  spin): laps in 75 / 100 / 100 % of the episodes, 30.7 / 38.1 / 38.1 net lane metres per
+  1000-step episode (about 1.14 m/s, the wheels' top speed is 1.2; with the floor 28.6 m),
+  mean |lateral| 1.3-2.3 cm, |omega| 0.83-1.02 rad/s, 6-6.5 wall minutes per 15,000-step run. Seed
+  0 ends 5 of its 20 episodes in a collision (on the road: the axle point never left it) and
+  laps in the other 15. None stands still, creeps or spins: with the recipe's reward (the -10
+  terminal added, beta 15) going fast is what pays, and the speed floor only narrows the
+  range. The main report's single seed of the earlier recipe did the same (95 %, 34.8 m,
+  1.1 m/s).
 
   The share of saturated components per run (RUNS as above):
 
