@@ -108,7 +108,10 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
                 changed = True
             # A run resumed since without a better evaluation keeps its best.pt (and so this
             # cache) but trained longer: the budget and wall time are the run's now.
-            progress = {"train_steps": trained_steps(run), "wall_min": wall_minutes(run)}
+            from driving.checkpoint import has_checkpoint
+
+            progress = ({"train_steps": trained_steps(run), "wall_min": wall_minutes(run)}
+                        if has_checkpoint(run / "checkpoints" / "latest.pt") else {})
             if any(not _same_number(saved.get(k), v) for k, v in progress.items()):
                 saved.update(progress)
                 changed = True
