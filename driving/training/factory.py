@@ -19,6 +19,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from driving.agents.networks import obs_kind
+from driving.files import file_sha256
 
 log = logging.getLogger(__name__)
 OBS_KINDS = ("pixels", "encoded", "vector", "state")
@@ -40,8 +41,6 @@ def run_obs(config: dict, run_dir: Path) -> dict:
         obs["checkpoint"] = str(copy)
     expected = obs.get("sha256")
     if expected and obs.get("checkpoint") and Path(obs["checkpoint"]).is_file():
-        from driving.files import file_sha256
-
         if file_sha256(obs["checkpoint"]) != expected:
             raise ValueError(
                 f"run {run_dir}: its encoder {obs['checkpoint']} is not the one it trained on "

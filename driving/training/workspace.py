@@ -67,19 +67,17 @@ def set_global_state(seed: int, num_threads: int, flush_denormal: bool = True) -
     torch.manual_seed(seed)
 
 
-def copy_autoencoder(checkpoint_path: str, run_dir: Path, digest: str | None = None) -> str:
-    """Copy the frozen encoder's checkpoint into the run folder (autoencoder.pt), so the run is
-    self-contained and movable; return its sha256 (`digest` where the caller has it), which
-    the saved config records. Atomic: a crash leaves the old copy or the new one."""
+def copy_autoencoder(checkpoint_path: str, run_dir: Path, digest: str) -> None:
+    """Copy the frozen encoder's checkpoint (of sha256 `digest`, which the saved config records)
+    into the run folder as autoencoder.pt, so the run is self-contained and movable. Atomic: a
+    crash leaves the old copy or the new one."""
     import shutil
 
     source, copy = Path(checkpoint_path), run_dir / AUTOENCODER_COPY
-    digest = digest or file_sha256(source)
     if not copy.exists() or file_sha256(copy) != digest:
         tmp = copy.with_suffix(".tmp")
         shutil.copyfile(source, tmp)
         os.replace(tmp, copy)
-    return digest
 
 
 def exploration_at(step: int, start: float, final: float | None, decay_steps: int) -> float:
