@@ -406,7 +406,8 @@ conclusions: |
 
   **Not done, and why.** The frame-stack lever on pixels (`obs.frame_stack=3`; its first seed
   is under way and resumes from its checkpoints; each DrQ pixel run is about 1.5 hours of a
-  core here, 3 seeds about 5) and LayerNorm on pixels (built and tested, not trained); the
+  core here, 3 seeds about 5) and LayerNorm on pixels (not trained; `algo.layer_norm` then
+  acted on vector inputs only and was silently ignored for pixels, mended since); the
   expert warm-up, n-step and DrQ levers one at a time on pixels; the generalisation and
   appearance tables' net lane metres (their evaluations predate the metric). The
   best-checkpoint criterion (clean lane metres) still counts a circle's lane metres; for the

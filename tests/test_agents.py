@@ -342,3 +342,26 @@ def test_config_rejects_a_bad_algo_value_naming_it(key, value):
     cfg = OmegaConf.create({"algo": {key: value, "discount": 0.99, "tau": 0.005}, "train": {}})
     with pytest.raises(ValueError, match=f"algo.{key}"):
         validate(cfg)
+
+
+@pytest.mark.parametrize("kind,shape", [("pixels", SMALL_IMAGE), ("vector", (480,))])
+@pytest.mark.parametrize("shared", [False, True])
+def test_layer_norm_bounds_the_features_of_either_input(kind, shape, shared):
+    # algo.layer_norm puts LayerNorm + tanh between the encoder and the heads; for pixels
+    # it sits on the CNN's flat output (it was once ignored there).
+    agent = TD3Agent(shape, kind, [0.0, -1.0], [1.0, 1.0], shared_encoder=shared,
+                     layer_norm=True, bf16=kind == "pixels", channels_last=kind == "pixels")
+    modules = [*agent.encoder.modules(), *agent.actor.modules(), *agent.critic.modules()]
+    encoder = agent.encoder if shared else agent.actor.encoder
+    norms = [m for m in modules if isinstance(m, nn.LayerNorm)]
+    assert norms and all(m.normalized_shape == (encoder.out_dim,) for m in norms)
+    batch = random_batch(shape)
+    with torch.no_grad():
+        features = encoder(torch.as_tensor(batch.obs))
+    assert features.abs().max() <= 1.0
+    # Per sample, LayerNorm gives zero-mean features before the tanh.
+    assert features.mean(dim=1).abs().max() < 0.2
+    assert all(np.isfinite(v) for v in agent.update(batch).values())
+    plain = TD3Agent(shape, kind, [0.0, -1.0], [1.0, 1.0], shared_encoder=shared)
+    assert not any(isinstance(m, nn.LayerNorm) for m in
+                   (*plain.encoder.modules(), *plain.actor.modules(), *plain.critic.modules()))

@@ -65,9 +65,12 @@ class PaperCNN(nn.Module):
     BatchNorm after each, in gym-duckietown's order. 120 x 160 frames flatten to
     32 x 9 x 14 = 4032 features. Takes uint8 (B, H, W, C) and does the move to
     channels first and the /255 itself, on whatever device it lives on.
+    layer_norm: LayerNorm + tanh on the flat features (DrQ-v2's trunk, without its
+    linear projection), so the heads read features on one bounded scale.
     """
 
-    def __init__(self, obs_shape: Sequence[int], channels: int = 32, channels_last: bool = False):
+    def __init__(self, obs_shape: Sequence[int], channels: int = 32, channels_last: bool = False,
+                 layer_norm: bool = False):
         super().__init__()
         height, width, in_channels = obs_shape
         self.channels_last = channels_last
@@ -91,6 +94,7 @@ class PaperCNN(nn.Module):
                 "(it needs at least 50x50)"
             ) from err
         self.convs.train()
+        self.norm = nn.Sequential(nn.LayerNorm(self.out_dim), nn.Tanh()) if layer_norm else None
         if channels_last:
             self.to(memory_format=torch.channels_last)
 
@@ -105,7 +109,8 @@ class PaperCNN(nn.Module):
         x = obs.permute(0, 3, 1, 2).to(torch.bfloat16 if low else torch.float32).div_(255.0)
         if not self.channels_last:
             x = x.contiguous()
-        return self.convs(x)
+        features = self.convs(x)
+        return self.norm(features) if self.norm is not None else features
 
 
 class FlatEncoder(nn.Module):
@@ -140,7 +145,7 @@ class FeatureInput(nn.Module):
 def make_encoder(kind: str, obs_shape: Sequence[int], channels_last: bool = False,
                  layer_norm: bool = False) -> nn.Module:
     if kind == "pixels":
-        return PaperCNN(obs_shape, channels_last=channels_last)
+        return PaperCNN(obs_shape, channels_last=channels_last, layer_norm=layer_norm)
     if kind == "vector":
         return FlatEncoder(obs_shape, layer_norm)
     raise ValueError(f"unknown observation kind {kind!r} (pixels or vector)")

@@ -163,7 +163,8 @@ class AlgoConfig:
     vector_hidden: list[int] | None = None
     """MLP widths for vector observations (null: the paper's 400-300)."""
     layer_norm: bool = False
-    """LayerNorm + tanh on vector observations before the MLPs (DrQ-v2's trunk)."""
+    """LayerNorm + tanh on the features before the MLPs (DrQ-v2's trunk): on vector observations,
+    or on the CNN's flat output for pixels."""
     augment_shift: int = 0
     """DrQ random-shift augmentation of image observations in every update: each frame shifted
     by up to this many pixels per axis, edges replicated (DrQ-v2: 4 at 84 x 84); 0: none."""
