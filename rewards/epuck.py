@@ -204,4 +204,7 @@ def epuck_reward(
         "time": time_penalty,
         "collision": collision_penalty,
     }
-    return WeightedSum(terms, weights)
+    reward = WeightedSum(terms, weights)
+    # What the env checks against its own goal radius and episode limit (the two live apart).
+    reward.target_radius, reward.step_limit = float(target_radius), int(step_limit)
+    return reward

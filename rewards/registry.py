@@ -27,6 +27,13 @@ REWARDS: dict[str, Callable[..., Reward]] = {
     "epuck": epuck_reward,
 }
 
+WORLDS: dict[Callable[..., Reward], str] = {
+    lane_reward: "lane", tile_penalty_reward: "lane", progress_reward: "lane",
+    goal_reward: "goal", epuck_reward: "goal",
+}
+"""The world each builder's terms read: "lane" (lane pose, tiles) or "goal" (goal distance,
+range readings). A lane reward on the goal arena would see no lane and pay only its terminal."""
+
 
 def _builder(target: str) -> Callable[..., Reward]:
     module, _, name = target.rpartition(".")
@@ -38,8 +45,27 @@ def _builder(target: str) -> Callable[..., Reward]:
         raise ValueError(f"reward _target_ {target!r} does not exist: {err}") from err
 
 
-def make_reward(spec: Any, kwargs: Mapping[str, Any] | None = None, default: str = "lane") -> Reward:
-    """A built reward from `spec` (see the module docstring); None builds `default`."""
+def world_of(spec: str | Mapping[str, Any]) -> str | None:
+    """The world of a reward name or `_target_` node ("lane" or "goal"; None: not a registered
+    builder)."""
+    builder = REWARDS.get(spec) if isinstance(spec, str) else _builder(str(spec["_target_"]))
+    return WORLDS.get(builder) if builder is not None else None
+
+
+def _check_world(builder: Callable[..., Reward], name: str, world: str | None) -> None:
+    own = WORLDS.get(builder)
+    if world is not None and own is not None and own != world:
+        fits = sorted(n for n, b in REWARDS.items() if WORLDS.get(b) == world)
+        raise ValueError(f"reward {name!r} is a {own}-world reward and this env is the {world} "
+                         f"world (its terms would read nothing here); use one of {fits}")
+
+
+def make_reward(spec: Any, kwargs: Mapping[str, Any] | None = None, default: str = "lane",
+                world: str | None = None) -> Reward:
+    """A built reward from `spec` (see the module docstring); None builds `default`.
+
+    world: the env's world ("lane" or "goal"); a registered builder of the other world is
+    an error."""
     kwargs = dict(kwargs or {})
     if spec is None:
         spec = default
@@ -50,10 +76,14 @@ def make_reward(spec: Any, kwargs: Mapping[str, Any] | None = None, default: str
     if isinstance(spec, str):
         if spec not in REWARDS:
             raise ValueError(f"reward {spec!r} is not one of {sorted(REWARDS)}")
+        _check_world(REWARDS[spec], spec, world)
         return REWARDS[spec](**kwargs)
     if isinstance(spec, Mapping):
         node = dict(spec)
         if "_target_" not in node:
             raise ValueError(f"reward config {node}: field '_target_' is missing")
-        return _builder(str(node.pop("_target_")))(**node, **kwargs)
+        target = str(node.pop("_target_"))
+        builder = _builder(target)
+        _check_world(builder, target, world)
+        return builder(**node, **kwargs)
     raise TypeError(f"reward must be a name, a config mapping or a reward object, got {type(spec).__name__}")

@@ -24,7 +24,18 @@ os.environ["WANDB_MODE"] = "disabled"
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ("obs.height=60", "obs.width=80")  # a quarter of the pixels: tests stay fast
-REWARDS = sorted(p.stem for p in (ROOT / "conf" / "reward").glob("*.yaml"))
+
+
+def _lane_world(path: Path) -> bool:
+    from omegaconf import OmegaConf
+
+    from rewards.registry import world_of
+
+    return world_of(OmegaConf.to_container(OmegaConf.load(path))) == "lane"
+
+
+# the reward configs of the lane world (the goal arena's refuse it: tests/test_goal_navigation.py)
+REWARDS = sorted(p.stem for p in (ROOT / "conf" / "reward").glob("*.yaml") if _lane_world(p))
 
 spec = importlib.util.spec_from_file_location("collect_frames", ROOT / "scripts" / "collect_frames.py")
 collect_frames = importlib.util.module_from_spec(spec)
@@ -216,7 +227,39 @@ def test_two_epoch_pretraining_lowers_the_loss(frames_dir, tmp_path):
     assert state["epoch"] == 2 and state["config"]["pretrain"]["epochs"] == 2
     assert state["model"]["lane_head"] is False
     probe = json.loads((tmp_path / "probe.json").read_text())
-    assert set(probe) == {"probe_r2_dist", "probe_r2_angle"} and probe["probe_r2_dist"] < 1
+    assert set(probe) == {"probe_r2_dist", "probe_r2_angle"}
+    assert all(math.isfinite(v) and v <= 1 for v in probe.values())
+
+
+class _PoseFrames:
+    """A stand-in split whose "frames" are the lane poses themselves (dist, -, angle)."""
+
+    def __init__(self, lane: np.ndarray):
+        self.meta, self.frames = {"lane": lane}, torch.from_numpy(lane)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+
+@pytest.mark.parametrize("informative", [True, False])
+def test_the_lane_probe_reads_pose_only_where_the_embedding_holds_it(informative):
+    from autoencoder.pretrain import lane_probe
+
+    rng = np.random.default_rng(0)
+    mix = rng.standard_normal((3, 16))
+
+    class Encoder:  # an embedding that mixes the pose linearly, or noise that ignores it
+        @staticmethod
+        def encode(frames: np.ndarray) -> np.ndarray:
+            noise = rng.standard_normal((len(frames), 16))
+            return frames @ mix + 0.01 * noise if informative else noise
+
+    splits = [_PoseFrames(rng.uniform(-0.2, 0.2, (300, 3))) for _ in range(2)]
+    probe = lane_probe(Encoder(), *splits, frames=300, seed=0)
+    if informative:
+        assert probe["probe_r2_dist"] > 0.99 and probe["probe_r2_angle"] > 0.99
+    else:
+        assert probe["probe_r2_dist"] < 0.2 and probe["probe_r2_angle"] < 0.2
 
 
 def test_lane_targets_mask_frames_off_the_lane():

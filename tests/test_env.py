@@ -168,7 +168,8 @@ def test_pd_controller_drives_a_lap_of_the_large_loop():
 @pytest.mark.parametrize("backend", ["egl", "tiny"])
 def test_camera_sees_the_road_where_it_is(backend):
     """Asphalt below the horizon ahead, a white edge line to the right, sky on top."""
-    e = gym.make(ENV_ID, map="large_loop", render={"backend": backend, "fallback": "tiny"})
+    e = gym.make(ENV_ID, map="large_loop", render={"backend": backend})
+    assert e.unwrapped.scene.backend == backend  # no silent fallback: the egl case is EGL
     m = e.unwrapped.map
     x, y = m.tile_center(3, 5)  # bottom straight/E
     obs, _ = e.reset(seed=0, options={"pose": (x - 0.1, y - 0.2 * m.tile_size, 0.0)})
@@ -184,7 +185,8 @@ def test_camera_sees_the_road_where_it_is(backend):
 def test_backends_look_alike():
     imgs = []
     for backend in ("egl", "tiny"):
-        e = gym.make(ENV_ID, map="large_loop", render={"backend": backend, "fallback": "tiny"})
+        e = gym.make(ENV_ID, map="large_loop", render={"backend": backend})
+        assert e.unwrapped.scene.backend == backend  # tiny against tiny would pass at 0
         obs, _ = e.reset(seed=5)
         imgs.append(obs.astype(np.float32))
         e.close()
@@ -257,3 +259,24 @@ def test_the_step_state_reports_the_episode_limit_the_config_set():
     e.reset(seed=0)
     assert e.step(np.array([0.5, 0.5], np.float32))[4]["max_steps"] == 1000
     e.close()
+
+
+def test_a_fixed_start_is_the_evaluation_start_too(env, caplog):
+    # env.kwargs.start_pose once applied to training resets only: evaluations drew random poses.
+    from driving.training.metrics import LaneMetrics
+
+    drawn = LaneMetrics().starts(env, 3, seed=5)
+    assert len({s.options["pose"] for s in drawn}) == 3 and env.unwrapped.fixed_start() is None
+    pose = drawn[0].options["pose"]
+    fixed = gym.make(ENV_ID, map="loop", start_pose=pose)
+    try:
+        starts = LaneMetrics().starts(fixed, 3, seed=5)
+        assert [s.options["pose"] for s in starts] == [pose] * 3
+        _, info = fixed.reset(seed=1)
+        assert (info["x"], info["y"]) == pytest.approx(pose[:2])
+    finally:
+        fixed.close()
+    # A map's start_tile is not used unless asked for, and the env says so.
+    with caplog.at_level("INFO", logger="driving.envs.lane_following"):
+        gym.make(ENV_ID, map="zigzag", observation="state").close()
+    assert "start_tile [1, 6]" in caplog.text

@@ -160,7 +160,7 @@ def test_observation_layout_laser20():
 
 def test_epuck_layout_and_gas_turning():
     env = empty_env(sensor={"preset": "epuck8"}, include_velocity=False, action_mode="gas_turning",
-                    reward=epuck_reward())
+                    reward=epuck_reward(), goal_radius=0.1)
     obs, _ = env.reset(seed=0, options={"start_pose": (1.0, 1.0, 0.0), "goal": (2.0, 1.0)})
     assert obs.shape == (10,) and env.observation_space.contains(obs)
     # left = gas + turning, right = gas - turning: positive turning turns clockwise.
@@ -303,3 +303,32 @@ def test_tiny_training_run_through_the_one_workspace(tmp_path):
     state = checkpoint.load(tmp_path / "checkpoints" / "latest.pt")
     assert state["agent"]["actor"]["head.0.weight"].shape == (32, 24)
     assert state["step"] == 400
+
+
+def test_each_env_brings_its_reward_and_refuses_the_other_worlds():
+    # The lane reward was once the default on the goal arena (no lane: only its terminal paid)
+    # and was recorded for Pendulum, which computes its own.
+    from driving.training.factory import make_env
+    from rewards.registry import make_reward
+
+    assert _compose(["env=goal_navigation"]).reward._target_ == "rewards.goal.goal_reward"
+    assert _compose(["env=goal_navigation_epuck"]).reward._target_ == "rewards.epuck.epuck_reward"
+    assert _compose(["env=pendulum"]).reward is None
+    cfg = _compose(["env=goal_navigation", "reward=lane"])
+    with pytest.raises(ValueError, match="'rewards.lane.lane_reward' is a lane-world reward"):
+        make_env(cfg.env, cfg.reward, cfg.obs)
+    with pytest.raises(ValueError, match="goal-world reward"):
+        make_reward("epuck", world="lane")
+    make_reward("tile_penalty", world="lane")
+    cfg = _compose(["env=pendulum", "reward=lane"])
+    with pytest.raises(ValueError, match="Pendulum-v1 computes its own reward"):
+        make_env(cfg.env, cfg.reward, cfg.obs)
+    # the e-puck table's own goal radius and step limit against the env's
+    with pytest.raises(ValueError, match=r"reward.target_radius=0.1 is inside .*goal_radius=0.3"):
+        empty_env(reward=epuck_reward())
+    empty_env(reward=epuck_reward(target_radius=0.3, step_limit=500)).close()
+    with pytest.raises(ValueError, match="gas_turning commands the wheels"):
+        empty_env(action_mode="gas_turning", max_linear_speed=0.3)
+    cfg = _compose(["env=goal_navigation", "obs=pixels"])
+    with pytest.raises(ValueError, match="obs=pixels: .* has a vector observation"):
+        make_env(cfg.env, cfg.reward, cfg.obs)

@@ -92,10 +92,14 @@ def test_recipe_presets_compose(recipe):
     ("algo.dropout=1.5", "algo.dropout"), ("algo.noise_clip=-1", "algo.noise_clip"),
     ("train.exploration.final=-0.2", "train.exploration.final"), ("seed=-1", "seed"),
     ("eval.max_episode_steps=0", "eval.max_episode_steps"),
+    # accepted once and silently without effect
+    ("train.exploration.final=0.05", "train.exploration.decay_steps"),
+    ("train.curriculum.method=set_curriculum_progress", "train.curriculum.steps"),
+    ("train.overlap=true train.asynchronous=false", "train.asynchronous"),
 ])
 def test_impossible_values_fail_before_anything_is_built(override, key, tmp_path):
     with pytest.raises(ValueError, match=key.replace(".", r"\.")):
-        Workspace(config("env=pendulum", override), run_dir=tmp_path)
+        Workspace(config("env=pendulum", *override.split()), run_dir=tmp_path)
     assert not (tmp_path / "train.jsonl").exists()
 
 
@@ -150,6 +154,29 @@ def test_best_checkpoint_keeps_the_best_driving_evaluation(tmp_path):
     obs, _ = env.reset(seed=0)
     assert env.action_space.contains(policy.act(obs))
     env.close()
+
+
+def test_a_worse_evaluation_never_replaces_best_pt(tmp_path, monkeypatch):
+    # Scripted scores (5, 3, 4 at steps 80, 160, 240): best.pt must stay the first evaluation's,
+    # whatever the tiny run would have scored.
+    import driving.training.workspace as workspace_mod
+
+    scores = iter([5.0, 3.0, 4.0, 0.0])
+
+    def scripted(env, policy, n, seed, on_episode=None, starts=None):
+        score = next(scores)
+        return {"clean_lane_distance_m": score, "episode_return": score, "episodes": n}, []
+
+    monkeypatch.setattr(workspace_mod, "evaluate", scripted)
+    ws = Workspace(config(*TINY_STATE, "eval.every=80", "checkpoint.every=80"), run_dir=tmp_path)
+    ws.train()
+    evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
+    assert [(e["step"], e["score"], e["best_score"]) for e in evals] == [
+        (80, 5.0, 5.0), (160, 3.0, 5.0), (240, 4.0, 5.0)]
+    state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
+    assert state["step"] == 80 and state["best_score"] == 5.0
+    latest = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)
+    assert latest["step"] == 240
 
 
 def test_tiny_overlapped_training_run_in_spawned_workers(tmp_path):

@@ -283,3 +283,21 @@ def test_a_frame_stack_trains_and_loads_back_with_its_stack(tmp_path):
     obs, _ = env.reset(seed=1)
     assert obs.shape == (60, 80, 6) and policy(obs).shape == (2,)
     env.close()
+
+
+def test_a_job_sets_its_environment_without_leaking_into_the_next(monkeypatch):
+    # Jobs that share a process (a reused joblib worker) once kept the first job's
+    # WANDB_MODE / LP_NUM_THREADS: os.environ.setdefault let the earlier job win.
+    from driving.training import jobenv
+
+    for name in ("DUCKDRIVE_TEST_VAR", "DUCKDRIVE_USER_VAR"):  # restored (absent) at teardown
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setattr(jobenv, "_SET_BY_JOBS", {})
+    assert jobenv.set_for_job("DUCKDRIVE_TEST_VAR", "online") == "online"
+    assert jobenv.set_for_job("DUCKDRIVE_TEST_VAR", "offline") == "offline"
+    assert jobenv.set_for_job("DUCKDRIVE_TEST_VAR", None) is None
+    assert "DUCKDRIVE_TEST_VAR" not in os.environ
+    # a value the user (or a caller) set wins over every job's setting
+    monkeypatch.setenv("DUCKDRIVE_USER_VAR", "user")
+    assert jobenv.set_for_job("DUCKDRIVE_USER_VAR", "online") == "user"
+    assert jobenv.set_for_job("DUCKDRIVE_USER_VAR", None) == "user"

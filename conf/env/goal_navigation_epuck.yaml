@@ -4,6 +4,7 @@
 # steps, 10 observation values (no velocities).
 defaults:
   - override /obs@_global_.obs: vector
+  - override /reward@_global_.reward: epuck  # seed 001's reward
 
 id: duckdrive/GoalNavigation-v0
 max_episode_steps: 6000         # seed 001: reset when steps > 6000

@@ -9,6 +9,7 @@ its convention: left *= gain - trim, right *= gain + trim.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -40,6 +41,10 @@ class Actuator:
                 raise ValueError(f"env.actuation.{name}: must be a finite number >= 0, got {value}")
         self.params = params
         self.delay = int(params.delay_steps) + int(round(params.delay_s / step_seconds))
+        if params.delay_s > 0 and round(params.delay_s / step_seconds) == 0:
+            logging.getLogger(__name__).warning(
+                "env.actuation.delay_s=%g is under half an env step (%.3f s) and rounds to no delay; "
+                "use delay_steps, or a smaller env dt", params.delay_s, step_seconds)
         self.ideal = (self.delay == 0 and params.gain == 1.0 and params.trim == 0.0
                       and params.noise_std == 0.0)
         self._queue: deque[tuple[float, float]] = deque()

@@ -38,6 +38,7 @@ the reward it is given (default `rewards.goal.goal_reward()`).
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -71,6 +72,8 @@ from rewards.registry import make_reward
 from rewards.state import StepState
 
 ACTION_MODES = ("velocity", "gas_turning")
+MAX_LINEAR_SPEED, MAX_ANGULAR_SPEED = 0.5, 1.0
+"""action_mode=velocity's top speeds by default (m/s, rad/s: seed 000's)."""
 SOLID_COLOURS = {"wall": (90, 90, 95), "box": (165, 105, 55), "cylinder": (50, 115, 205)}
 
 
@@ -94,8 +97,8 @@ class GoalNavigationEnv(gym.Env):
         obstacles: Mapping | None = None,
         sensor: Mapping | None = None,
         action_mode: str = "velocity",
-        max_linear_speed: float = 0.5,
-        max_angular_speed: float = 1.0,
+        max_linear_speed: float = MAX_LINEAR_SPEED,
+        max_angular_speed: float = MAX_ANGULAR_SPEED,
         dt: float = 0.1,
         goal_radius: float = 0.3,
         collision_distance: float | None = 0.15,
@@ -132,6 +135,11 @@ class GoalNavigationEnv(gym.Env):
         self.robot = params_from(RobotParams, robot, "env.robot")
         self.action_mode = action_mode
         self.max_linear_speed, self.max_angular_speed = float(max_linear_speed), float(max_angular_speed)
+        if action_mode == "gas_turning" and (self.max_linear_speed, self.max_angular_speed) != (
+                MAX_LINEAR_SPEED, MAX_ANGULAR_SPEED):
+            raise ValueError(
+                "env.max_linear_speed / max_angular_speed apply to action_mode=velocity; gas_turning "
+                "commands the wheels, whose top speed is env.robot.max_wheel_speed: set that instead")
         self.dt = float(dt)
         self.goal_radius = float(goal_radius)
         self.collision_distance = None if collision_distance is None else float(collision_distance)
@@ -145,7 +153,8 @@ class GoalNavigationEnv(gym.Env):
         self.render_mode = render_mode
         # What StepState reports; the TimeLimit wrapper (max_episode_steps) does the truncating.
         self.max_steps = int(max_steps)
-        self.reward = make_reward(reward, reward_kwargs, default="goal")
+        self.reward = make_reward(reward, reward_kwargs, default="goal", world="goal")
+        self._check_reward_limits()
 
         w, h = self.extent
         self.wall_solids = wall_solids(self.extent, wall_thickness, wall_height) if walls else ()
@@ -174,6 +183,21 @@ class GoalNavigationEnv(gym.Env):
         self._trajectory: list[tuple[float, float]] = []
         self._ranges = np.full(self.sensor.num_sectors, self.sensor.max_range)
         self._last: StepState | None = None
+
+    def _check_reward_limits(self) -> None:
+        """A reward's own goal radius and step limit (the e-puck table's) against the env's."""
+        target = getattr(self.reward, "target_radius", None)
+        if target is not None and target < self.goal_radius:
+            raise ValueError(
+                f"reward.target_radius={target} is inside env.kwargs.goal_radius={self.goal_radius}: "
+                "the episode ends on reaching the goal radius before the target reward is paid; "
+                "make them equal (env=goal_navigation_epuck: both 0.1)")
+        limit = getattr(self.reward, "step_limit", None)
+        if limit is not None and limit > self.max_steps:
+            logging.getLogger(__name__).warning(
+                "reward.step_limit=%d is beyond the episode limit (%d steps): its timeout row never "
+                "fires and its time penalty stays below %.2f per step; set reward.step_limit to "
+                "the env's max_episode_steps", limit, self.max_steps, self.max_steps / limit)
 
     def _check_arguments(self, action_mode, render_mode, goal_radius, dt, goal_distance
                          ) -> tuple[float, float]:

@@ -14,6 +14,7 @@ sim/lens.py), `actuation` (delay, trim, gain, noise, envs/actuation.py);
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from dataclasses import fields, replace
@@ -100,7 +101,7 @@ class LaneFollowingEnv(gym.Env):
         # A map's `optional` objects are there only when asked for (duckietown-world's meaning).
         self.map = m if optional_objects else replace(m, objects=[o for o in m.objects if not o.optional])
         self.geometry = geometry(self.map)
-        self.reward = make_reward(reward, reward_kwargs, default="lane")
+        self.reward = make_reward(reward, reward_kwargs, default="lane", world="lane")
         self.observation = observation
         self.render_mode = render_mode
         self.action_mode = action_mode
@@ -108,6 +109,11 @@ class LaneFollowingEnv(gym.Env):
         self.dt, self.frame_skip = float(dt), int(frame_skip)
         self.start_tile = self._checked_start_tile(start_tile)
         self.start_pose = tuple(start_pose) if start_pose is not None else None
+        if self.map.start_tile is not None and self.start_tile is None and self.fixed_start() is None:
+            logging.getLogger(__name__).info(
+                "map %s names start_tile %s; starts are drawn on every drivable tile (gym-duckietown's "
+                "random starts) unless env.kwargs.start_tile=%s is set", self.map.path,
+                list(self.map.start_tile), list(self.map.start_tile))
         self.start_lateral = float(start_lateral)
         self.start_angle = math.radians(start_angle_deg)
         self.render_params = params_from(RenderParams, render, "env.render")
@@ -229,6 +235,15 @@ class LaneFollowingEnv(gym.Env):
         return x, y, heading
 
     # -- poses -----------------------------------------------------------------
+    def fixed_start(self) -> tuple[float, float, float] | None:
+        """The pose every reset without options starts from (env.kwargs.start_pose, else the map's
+        start_pose unless env.kwargs.start_tile asks for draws on a tile); None: drawn each time."""
+        if self.start_pose is not None:
+            return self.start_pose
+        if self.map.start_pose is not None and self.start_tile is None:
+            return self.map.start_pose
+        return None
+
     def sample_pose(self, rng: np.random.Generator | None = None) -> tuple[float, float, float]:
         """A random collision-free pose near a right-lane centre, heading near the lane."""
         rng = rng if rng is not None else self.np_random
@@ -278,9 +293,7 @@ class LaneFollowingEnv(gym.Env):
         self.movers.reset(self.np_random if self.movers.movers else None)
         self._place_movers()
         self.actuator.reset()
-        pose = options.get("pose") or self.start_pose
-        if pose is None and self.map.start_pose is not None and self.start_tile is None:
-            pose = self.map.start_pose
+        pose = options.get("pose") or self.fixed_start()
         x, y, heading = self._checked_pose(pose) if pose is not None else self.sample_pose()
         self.state = RobotState(x, y, heading)
         self._steps = 0

@@ -67,6 +67,13 @@ def _time_limit(env: gym.Env) -> int | None:
     return None
 
 
+def _reward_name(reward_cfg: Any) -> str:
+    if isinstance(reward_cfg, str):
+        return reward_cfg
+    target = str(plain(reward_cfg).get("_target_", "?"))
+    return target.rpartition(".")[2]
+
+
 def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
              render_mode: str | None = None) -> gym.Env:
     """A ready env.
@@ -96,6 +103,9 @@ def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
                 raise ValueError(f"obs=state: only duckdrive/LaneFollowing-v0 has a privileged state "
                                  f"observation, not {env_id}")
             kwargs["observation"] = "state"
+    elif reward_cfg is not None:
+        raise ValueError(f"reward: {env_id} computes its own reward, so reward={_reward_name(reward_cfg)} "
+                         "would be ignored; leave reward unset for it (env=pendulum does)")
     make_kwargs = {}
     if env_cfg.get("max_episode_steps"):
         make_kwargs["max_episode_steps"] = int(env_cfg["max_episode_steps"])
@@ -106,6 +116,9 @@ def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
     if kind == "vector" and not (isinstance(space, gym.spaces.Box) and len(space.shape) == 1):
         raise ValueError(f"obs=vector: {env_id} has no vector observation (its observation space is "
                          f"{space}); use obs=pixels, obs=encoded or, on the lane world, obs=state")
+    if kind == "pixels" and isinstance(space, gym.spaces.Box) and len(space.shape) == 1:
+        raise ValueError(f"obs=pixels: {env_id} has a vector observation ({space}), not camera "
+                         "frames; use obs=vector")
     if kind == "encoded":
         from driving.envs.wrappers import EncodeObservation
 

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from driving.files import read_jsonl, write_text
+from driving.training.jobenv import set_for_job
 
 __all__ = ["HISTORY", "KINDS", "Logger", "move_history_aside", "read_jsonl"]
 
@@ -127,7 +128,7 @@ class Logger:
                 write_text(path, text)
 
     def _init_wandb(self, cfg: Any, config: dict[str, Any] | None, resume: bool):
-        os.environ.setdefault("WANDB_MODE", cfg.get("mode", "offline"))
+        set_for_job("WANDB_MODE", str(cfg.get("mode", "offline")))
         import wandb
 
         id_file = self.run_dir / "wandb_id.txt"

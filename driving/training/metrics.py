@@ -122,7 +122,13 @@ class LaneMetrics:
     (about the half-width of a Duckietown lane)."""
 
     def starts(self, env: Any, n: int, seed: int) -> list[Start]:
-        """n start poses for the env's map, the same for every policy evaluated with this seed."""
+        """n start poses for the env's map, the same for every policy evaluated with this seed.
+
+        An env with a fixed start (env.kwargs.start_pose, or the map's start_pose) is evaluated
+        from it: the pose it trained from, in every episode."""
+        fixed = env.unwrapped.fixed_start()
+        if fixed is not None:
+            return [Start(seed + k, {"pose": fixed}) for k in range(n)]
         rng = np.random.default_rng(seed)
         return [Start(seed + k, {"pose": env.unwrapped.sample_pose(rng)}) for k in range(n)]
 

@@ -59,7 +59,8 @@ class TrainConfig:
     overlap: bool = False
     """Step the envs in spawned workers while the learner updates (both cores at work)."""
     asynchronous: bool = True
-    """num_envs > 1: the envs run in spawned workers; false: all in this process (SyncVectorEnv)."""
+    """num_envs > 1: the envs run in spawned workers; false: all in this process (SyncVectorEnv;
+    not with train.overlap, which needs the workers)."""
     num_threads: int = 1
     """torch threads of the learner. One by default: on this 2-core machine the renderer wants a core,
     and two threads measured 3-7x slower than one under a busy neighbour."""
@@ -250,6 +251,18 @@ def validate(cfg: DictConfig) -> None:
     if warmup == "expert" and (get("train.num_envs") != 1 or get("train.overlap")):
         raise ValueError("config: train.warmup.policy=expert reads the env's privileged state in the "
                          "learner's process: it needs train.num_envs=1 and train.overlap=false")
+    if get("train.exploration.final") is not None and not get("train.exploration.decay_steps"):
+        raise ValueError("config: train.exploration.final is set but train.exploration.decay_steps is "
+                         "0, so the noise would be the final value from the first step and "
+                         "algo.exploration_noise unused; set decay_steps (env steps of the decay)")
+    if get("train.curriculum.method") is not None and not get("train.curriculum.steps") > 1:
+        raise ValueError("config: train.curriculum.method is set but train.curriculum.steps is "
+                         f"{get('train.curriculum.steps')}: the curriculum would be complete at the "
+                         "first call; set steps (env steps until its progress reaches 1)")
+    if get("train.overlap") and get("train.asynchronous") is False:
+        raise ValueError("config: train.overlap=true steps the envs in worker processes while the "
+                         "learner updates; train.asynchronous=false (all envs in this process) "
+                         "cannot overlap: drop one of them")
     criterion = get("eval.criterion")
     if criterion is not None:
         from driving.training.metrics import COMMON_KEYS, metrics_class

@@ -43,6 +43,7 @@ from driving.files import file_sha256, write_text
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
+from driving.training.jobenv import set_for_job
 from driving.training.logger import Logger
 from driving.training.metrics import EVAL_SEED_OFFSET, metrics_for
 from driving.training.replay import VectorReplay
@@ -99,8 +100,9 @@ class Workspace:
         if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
             raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
         set_global_state(cfg.seed, cfg.train.num_threads, cfg.train.get("flush_denormal", True))
-        if cfg.train.render_threads:  # before any EGL context exists; spawned workers inherit it
-            os.environ.setdefault("LP_NUM_THREADS", str(int(cfg.train.render_threads)))
+        # before any EGL context exists; spawned workers inherit it
+        set_for_job("LP_NUM_THREADS",
+                    str(int(cfg.train.render_threads)) if cfg.train.render_threads else None)
 
         t = cfg.train
         self.envs = Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed, t.overlap,
