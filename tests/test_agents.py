@@ -154,6 +154,16 @@ def test_shared_encoder_is_trained_by_the_critic_only():
     assert not same(actor, params(agent.actor))
     actor_ids = {id(p) for p in agent.actor_opt.param_groups[0]["params"]}
     assert not actor_ids & {id(p) for p in agent.encoder.parameters()}
+    # ... and the critic does train it: every encoder weight is in its optimiser, and an update
+    # with the actor frozen moves the convolutions.
+    critic_ids = {id(p) for g in agent.critic_opt.param_groups for p in g["params"]}
+    assert {id(p) for p in agent.encoder.parameters()} <= critic_ids
+    agent = TD3Agent(SMALL_IMAGE, "pixels", [0.0, 0.0], [1.0, 1.0], shared_encoder=True,
+                     policy_delay=1, actor_lr=0.0)
+    conv = [p for n, p in agent.encoder.named_parameters() if "running" not in n]
+    before = [p.detach().clone() for p in conv]
+    agent.update(random_batch(SMALL_IMAGE))
+    assert not same(before, [p.detach() for p in conv])
 
 
 @pytest.mark.parametrize("shared", [False, True])

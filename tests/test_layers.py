@@ -44,14 +44,23 @@ def project_modules():
             yield name.removesuffix(".__init__"), path
 
 
-def imports(path: Path) -> set[str]:
+def imports(path: Path, module: str = "") -> set[str]:
+    """The project modules a file imports; relative imports resolved against `module` (the
+    file's own dotted name; a package's __init__ counts as the package)."""
     found = set()
+    package = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            found.add(node.module)
-            found.update(f"{node.module}.{alias.name}" for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module
+            if node.level:
+                parts = package[:len(package) - node.level + 1]
+                base = ".".join(parts + ([node.module] if node.module else []))
+            if not base:
+                continue
+            found.add(base)
+            found.update(f"{base}.{alias.name}" for alias in node.names)
     return {m for m in found if m.split(".")[0] in ("driving", "rewards", "autoencoder")}
 
 
@@ -61,7 +70,7 @@ def violations() -> list[tuple[str, str]]:
         mine = unit(name)
         if mine is None:
             continue
-        for imported in imports(path):
+        for imported in imports(path, name):
             theirs = unit(imported)
             if theirs is None or theirs[1] == mine[1]:
                 continue
@@ -86,8 +95,20 @@ def test_no_exception_is_left_over():
 
 
 def test_the_contract_catches_an_upward_import(tmp_path, monkeypatch):
-    fake = tmp_path / "driving" / "world"
-    fake.mkdir(parents=True)
-    (fake / "bad.py").write_text("from driving.training.workspace import Workspace\n")
-    assert imports(fake / "bad.py") >= {"driving.training.workspace"}
-    assert unit("driving.world.bad")[0] < unit("driving.training.workspace")[0]
+    # Three planted modules: an upward import, a relative one, one between independent packages.
+    fake = tmp_path / "driving"
+    files = {"driving.world.bad": "from driving.training.workspace import Workspace\n",
+             "driving.world.rel": "from ..training import workspace\n",
+             "driving.envs.bad": "import driving.agents.ddpg\n"}
+    planted = []
+    for name, text in files.items():
+        path = fake / f"{name.split('.')[1]}_{name.split('.')[2]}.py"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+        planted.append((name, path))
+    real = project_modules
+    monkeypatch.setitem(globals(), "project_modules", lambda: [*real(), *planted])
+    found = violations()
+    assert ("driving.world.bad", "driving.training.workspace") in found
+    assert ("driving.world.rel", "driving.training.workspace") in found
+    assert ("driving.envs.bad", "driving.agents.ddpg") in found

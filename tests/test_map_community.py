@@ -7,8 +7,10 @@ cases that failed are reproduced by small maps in tests/data/community/.
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from driving.sim.camera import CameraParams
@@ -70,3 +72,10 @@ def test_an_unknown_kind_is_drawn_as_a_generic_box():
     bodies = len(s.object_ids)
     s.close()
     assert bodies == 2 and img.shape == (60, 80, 3)
+    # the box is in the picture: without it the same view changes
+    bare = replace(m, objects=[o for o in m.objects if o.name != "board_on_road"])
+    s = Scene(bare, RenderParams(backend="tiny"), CameraParams(), 80, 60)
+    without = s.render_camera(x + 0.15, y - 0.6 * m.tile_size, 0.0)
+    s.close()
+    changed = np.abs(img.astype(int) - without.astype(int)).max(axis=2) > 30
+    assert changed.mean() > 0.01, changed.mean()  # 2.9 % of the pixels here

@@ -187,7 +187,13 @@ def test_trim_turns_left_gain_scales_and_noise_is_seeded():
     _, a = _rollout(2, **kw)
     _, b = _rollout(2, **kw)
     assert [i["wheels"] for i in a] == [i["wheels"] for i in b]
-    assert a[1]["wheels"] != (0.4, 0.45)
+    # the noise is there (a noiseless rollout's wheels differ) and follows the seed
+    _, clean = _rollout(2, map="straight", actuation={})
+    _, c = _rollout(3, **kw)
+    for noisy, plain_info, other in zip(a[1:], clean[1:], c[1:], strict=True):
+        assert np.abs(np.subtract(noisy["wheels"], plain_info["wheels"])).max() > 1e-3
+        assert np.abs(np.subtract(noisy["wheels"], other["wheels"])).max() > 1e-3
+    assert clean[1]["wheels"] == pytest.approx((0.4, 0.45))
 
 
 # -- moving parts and optional objects --------------------------------------------------------
