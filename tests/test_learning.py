@@ -49,6 +49,13 @@ def test_state_observation_reads_the_lane_pose_the_expert_steers_by():
     env.close()
 
 
+def test_state_observation_with_appearance_randomisation_says_it_sees_none(caplog):
+    cfg = config("+recipe=state", "env.kwargs.randomize.enabled=true")
+    with caplog.at_level("WARNING", logger="driving.training.factory"):
+        make_env(cfg.env, cfg.reward, cfg.obs).close()
+    assert "changes only the videos" in caplog.text
+
+
 def test_state_observation_sees_a_curve_ahead_before_the_robot_is_in_it():
     env = gym.make("duckdrive/LaneFollowing-v0", map="large_loop", observation="state",
                    max_episode_steps=400)

@@ -103,6 +103,9 @@ def make_env(env_cfg: Any, reward_cfg: Any = None, obs_cfg: Any = None,
                 raise ValueError(f"obs=state: only duckdrive/LaneFollowing-v0 has a privileged state "
                                  f"observation, not {env_id}")
             kwargs["observation"] = "state"
+            if (kwargs.get("randomize") or {}).get("enabled"):
+                log.warning("obs=state reads the lane pose, not the camera: env.kwargs.randomize "
+                            "changes only the videos of this run, not what the agent sees")
     elif reward_cfg is not None:
         raise ValueError(f"reward: {env_id} computes its own reward, so reward={_reward_name(reward_cfg)} "
                          "would be ignored; leave reward unset for it (env=pendulum does)")
