@@ -1,12 +1,13 @@
 # python scripts/evaluate.py run=RUN_DIR                      # a trained run (best.pt, else latest.pt)
 # python scripts/evaluate.py run=RUN_DIR map=town episodes=20  # generalisation to another map
 # python scripts/evaluate.py policy=expert                    # the PD lane follower on env below
-# python scripts/evaluate.py policy=greedy +experiment=nav_td3  # navigation baselines: greedy, random
+# python scripts/evaluate.py policy=greedy env=goal_navigation  # navigation baselines: greedy, random
 # One episode loop and one schema for every env (driving/training/metrics.py).
+# env comes after the groups an env config overrides (obs, reward), as in train.yaml.
 defaults:
-  - env: lane_following
   - obs: pixels
   - reward: lane
+  - env: lane_following
   - _self_
 
 run: null            # a run folder or checkpoint file (its own env/obs/reward config is used)

@@ -1,9 +1,10 @@
 # python scripts/render_video.py checkpoint=/abs/run/checkpoints/latest.pt
 # python scripts/render_video.py checkpoint=controller       # the scripted PD expert
+# env comes after the groups an env config overrides (obs, reward), as in train.yaml.
 defaults:
-  - env: lane_following
   - obs: pixels
   - reward: lane
+  - env: lane_following
   - _self_
 
 checkpoint: ???      # a training checkpoint (its env/obs/reward config is used), or "controller"

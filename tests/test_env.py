@@ -276,6 +276,9 @@ def test_a_fixed_start_is_the_evaluation_start_too(env, caplog):
         assert (info["x"], info["y"]) == pytest.approx(pose[:2])
     finally:
         fixed.close()
+    # a fixed start off the map's road fails when the env is built, not at its first evaluation
+    with pytest.raises(ValueError, match="env.kwargs.start_pose: .* off the road"):
+        gym.make(ENV_ID, map="loop", start_pose=(-5.0, -5.0, 0.0))
     # A map's start_tile is not used unless asked for, and the env says so.
     with caplog.at_level("INFO", logger="driving.envs.lane_following"):
         gym.make(ENV_ID, map="zigzag", observation="state").close()

@@ -137,3 +137,25 @@ def test_fixed_start_poses_are_seeded():
     assert metrics.starts(env, 3, 7) == metrics.starts(env, 3, 7)
     assert metrics.starts(env, 3, 7) != metrics.starts(env, 3, 8)
     env.close()
+
+
+@pytest.mark.parametrize("overrides, key", [
+    (["env=goal_navigation", "policy=greedy"], "reached_goal"),
+    (["env=pendulum", "policy=random"], "episode_return"),
+])
+def test_the_evaluate_command_composes_each_env_with_its_own_reward(tmp_path, overrides, key):
+    # conf/evaluate.yaml once listed env before obs and reward: an env config's overrides of
+    # them could not compose ("Could not override 'obs'").
+    import json
+    from pathlib import Path
+
+    from hydra import compose, initialize_config_dir
+
+    from driving.analysis.evaluation import evaluate_policy
+
+    conf = Path(__file__).resolve().parents[1] / "conf"
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        cfg = compose("evaluate", overrides=[*overrides, "episodes=1", "max_episode_steps=20",
+                                             "video_episodes=0"])
+    evaluate_policy(cfg, tmp_path)
+    assert key in json.loads((tmp_path / "eval.json").read_text())["summary"]

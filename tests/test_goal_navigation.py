@@ -332,3 +332,23 @@ def test_each_env_brings_its_reward_and_refuses_the_other_worlds():
     cfg = _compose(["env=goal_navigation", "obs=pixels"])
     with pytest.raises(ValueError, match="obs=pixels: .* has a vector observation"):
         make_env(cfg.env, cfg.reward, cfg.obs)
+
+
+def test_a_run_saved_with_the_old_default_reward_still_evaluates(tmp_path, caplog):
+    # Runs written before each env config brought its reward saved the lane reward for
+    # Pendulum and the goal arena; rebuilding their env must not refuse them.
+    from omegaconf import OmegaConf
+
+    from driving.training.factory import run_env
+
+    lane = OmegaConf.to_container(_compose([]).reward)
+    for env_name in ("goal_navigation", "pendulum"):
+        cfg = OmegaConf.to_container(_compose([f"env={env_name}"]), resolve=True)
+        cfg["reward"] = lane
+        with caplog.at_level("WARNING", logger="driving.training.factory"):
+            env = run_env(cfg, tmp_path)
+        env.reset(seed=0)
+        env.close()
+    assert "evaluated with the env's goal reward" in caplog.text
+    assert "computes its own; ignored" in caplog.text
+

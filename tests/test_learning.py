@@ -414,3 +414,21 @@ def test_train_benchmark_splits_the_warm_up_from_the_steady_loop():
     assert row["steady_env_steps_per_s"] > 0
     # overlap can at best hide the shorter of (env after the warm-up, updates): never below 1
     assert row["overlap_bound"] >= 1 and row["steady_overlap_bound"] >= 1
+
+
+def test_a_run_with_a_fixed_start_is_evaluated_on_another_map_from_drawn_starts(tmp_path):
+    from omegaconf import OmegaConf
+
+    from driving.training.factory import run_env
+
+    cfg = OmegaConf.to_container(config("+recipe=state", "env.kwargs.map=loop"), resolve=True)
+    probe = run_env(cfg, tmp_path)
+    pose = probe.unwrapped.sample_pose(np.random.default_rng(0))
+    probe.close()
+    cfg["env"]["kwargs"]["start_pose"] = list(pose)
+    own = run_env(cfg, tmp_path)
+    assert own.unwrapped.fixed_start() == tuple(pose)
+    own.close()
+    other = run_env(cfg, tmp_path, map="large_loop")  # the loop's pose means nothing there
+    assert other.unwrapped.fixed_start() is None
+    other.close()

@@ -301,3 +301,16 @@ def test_a_job_sets_its_environment_without_leaking_into_the_next(monkeypatch):
     monkeypatch.setenv("DUCKDRIVE_USER_VAR", "user")
     assert jobenv.set_for_job("DUCKDRIVE_USER_VAR", "online") == "user"
     assert jobenv.set_for_job("DUCKDRIVE_USER_VAR", None) == "user"
+
+
+def test_two_runs_in_one_process_each_get_their_render_threads(tmp_path, monkeypatch):
+    from driving.training import jobenv
+
+    monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    monkeypatch.setattr(jobenv, "_SET_BY_JOBS", {})
+    first = Workspace(config("train.render_threads=3"), run_dir=tmp_path / "a")
+    assert os.environ["LP_NUM_THREADS"] == "3"
+    first.close()
+    second = Workspace(config("train.render_threads=null"), run_dir=tmp_path / "b")
+    assert "LP_NUM_THREADS" not in os.environ  # not the first run's 3
+    second.close()

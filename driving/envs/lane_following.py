@@ -109,6 +109,11 @@ class LaneFollowingEnv(gym.Env):
         self.dt, self.frame_skip = float(dt), int(frame_skip)
         self.start_tile = self._checked_start_tile(start_tile)
         self.start_pose = tuple(start_pose) if start_pose is not None else None
+        if self.start_pose is not None:
+            try:
+                self._checked_pose(self.start_pose)
+            except ValueError as err:
+                raise ValueError(f"env.kwargs.start_pose: {err}") from err
         if self.map.start_tile is not None and self.start_tile is None and self.fixed_start() is None:
             logging.getLogger(__name__).info(
                 "map %s names start_tile %s; starts are drawn on every drivable tile (gym-duckietown's "

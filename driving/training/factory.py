@@ -149,10 +149,40 @@ def run_env(config: dict, run_dir: Path, render_mode: str | None = None,
             max_episode_steps: int | None = None, **env_kwargs: Any) -> gym.Env:
     """A saved run's env from its resolved config (env_kwargs and max_episode_steps override it)."""
     env_cfg = dict(config["env"])
-    env_cfg["kwargs"] = {**(env_cfg.get("kwargs") or {}), **env_kwargs}
+    saved = dict(env_cfg.get("kwargs") or {})
+    if ("map" in env_kwargs and env_kwargs["map"] != saved.get("map")
+            and saved.get("start_pose") is not None and "start_pose" not in env_kwargs):
+        # the pose the run started from belongs to its own map: on another, draw the starts
+        env_kwargs = {**env_kwargs, "start_pose": None}
+    env_cfg["kwargs"] = {**saved, **env_kwargs}
     if max_episode_steps is not None:
         env_cfg["max_episode_steps"] = int(max_episode_steps)
-    return make_env(env_cfg, config.get("reward"), run_obs(config, run_dir), render_mode)
+    return make_env(env_cfg, _saved_reward(config, run_dir), run_obs(config, run_dir), render_mode)
+
+
+def _saved_reward(config: dict, run_dir: Path) -> Any:
+    """A saved run's reward, less one that its env could not have used: runs written before each
+    env config brought its reward recorded the lane reward for Pendulum (which computes its own)
+    and for the goal arena (where it paid only its terminal). Those are rebuilt with the env's
+    own reward, with a warning, rather than refused: the run's driving metrics do not depend
+    on it, its returns do."""
+    reward = config.get("reward")
+    env_id = str((config.get("env") or {}).get("id", ""))
+    if reward is None:
+        return None
+    from rewards.registry import world_of
+
+    if not env_id.startswith("duckdrive/"):
+        log.warning("run %s: its config names reward %s for %s, which computes its own; ignored",
+                    run_dir, _reward_name(reward), env_id)
+        return None
+    spec = reward if isinstance(reward, str) else plain(reward)
+    if env_id == "duckdrive/GoalNavigation-v0" and world_of(spec) == "lane":
+        log.warning("run %s trained %s with the lane reward %s (the old default, which reads no "
+                    "lane there); evaluated with the env's goal reward: its returns differ from "
+                    "its training's", run_dir, env_id, _reward_name(reward))
+        return None
+    return reward
 
 
 def make_vector_env(env_cfg: Any, reward_cfg: Any, obs_cfg: Any, num_envs: int,
