@@ -14,6 +14,7 @@ for the settings the weights were trained with.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import pickle
@@ -88,12 +89,28 @@ def require_keys(state: Any, keys: Iterable[str], path: str | os.PathLike) -> No
                               "not a checkpoint of this kind, or from an older version")
 
 
+def _damaged_member(path: Path) -> str | None:
+    """The first member of a torch zip checkpoint whose bytes fail their CRC (torch.load reads
+    tensor data unchecked: a flipped bit would load as a wrong weight); None where all pass or
+    the file is no zip (torch.load then says why)."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            return archive.testzip()
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError):
+        return None
+
+
 def load(path: str | os.PathLike, map_location: str | torch.device = "cpu",
          keys: Iterable[str] = ()) -> dict[str, Any]:
     """The payload `save` wrote to `path`, checked to hold `keys`; CheckpointError otherwise."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint {path} does not exist")
+    damaged = _damaged_member(path)
+    if damaged is not None:
+        raise CheckpointError(f"checkpoint {path} is corrupt: its {damaged!r} fails its CRC check "
+                              "(a bit flipped on disk or a torn copy; delete it, or resume from "
+                              "another)")
     try:
         state = torch.load(path, map_location=map_location, weights_only=True)
     except _UNREADABLE as err:
@@ -103,6 +120,21 @@ def load(path: str | os.PathLike, map_location: str | torch.device = "cpu",
         ) from err
     require_keys(state, keys, path)
     return state
+
+
+@contextlib.contextmanager
+def naming(path: str | os.PathLike, also: tuple[type[BaseException], ...] = ()):
+    """Re-raise what a checkpoint's content breaks (a missing key, a wrong shape or state) as a
+    CheckpointError naming the file: the payload unpickled, but is not what the caller saved."""
+    try:
+        yield
+    except CheckpointError:
+        raise
+    except (KeyError, ValueError, TypeError, RuntimeError, IndexError, *also) as err:
+        raise CheckpointError(
+            f"checkpoint {path} does not fit this run: {type(err).__name__}: {err} (another "
+            "kind of file, or written by another version; delete it, or resume from another)"
+        ) from err
 
 
 def load_latest(path: str | os.PathLike, map_location: str | torch.device = "cpu",

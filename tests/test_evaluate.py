@@ -159,3 +159,21 @@ def test_the_evaluate_command_composes_each_env_with_its_own_reward(tmp_path, ov
                                              "video_episodes=0"])
     evaluate_policy(cfg, tmp_path)
     assert key in json.loads((tmp_path / "eval.json").read_text())["summary"]
+
+
+def test_episode_video_writes_a_readable_gif_and_no_temporary(tmp_path):
+    import imageio.v2 as imageio
+
+    from driving.training.video import EpisodeVideo
+
+    env = gym.make("duckdrive/LaneFollowing-v0", map="loop", observation="state",
+                   render_mode="rgb_array", max_episode_steps=8)
+    video = EpisodeVideo(tmp_path, fps=10, gif_frames=5, gif_scale=0.25, gif_every=1)
+    try:
+        evaluate(env, ExpertPolicy(env, LaneFollowingController()), 1, 0, video.begin)
+    finally:
+        video.close()
+        env.close()
+    frames = imageio.mimread(tmp_path / "episode_00.gif")
+    assert len(frames) == 5
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["episode_00.gif", "episode_00.mp4"]

@@ -22,6 +22,7 @@ CASES = {
     "floor_tag_off_map": "object 'tag_off_map': position (1.20, 3.42) m is off the map",
     "checkerboard": "object 'board_on_grass': unknown kind 'checkerboard'",
     "start_tile_outside": "'start_tile' [1, 1] is off the map (1 x 3 tiles); ignored",
+    "typo_key": "unknown top-level keys ['start_pos'] are ignored",
 }
 
 

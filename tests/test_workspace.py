@@ -188,6 +188,59 @@ def test_corrupt_checkpoint_names_the_file(tmp_path):
         Workspace(config("train.resume=true", "eval.video=false"), run_dir=tmp_path)
 
 
+def test_a_flipped_bit_in_a_weight_is_caught_and_the_previous_checkpoint_used(tmp_path):
+    # torch.load reads tensor data unchecked: one flipped byte once loaded as a wrong weight.
+    from driving import checkpoint as ckpt
+
+    path = tmp_path / "latest.pt"
+    weight = torch.arange(4096, dtype=torch.float32)
+    ckpt.save(path, {"w": weight, "step": 1})
+    ckpt.save(path, {"w": weight + 1, "step": 2})  # the first becomes latest.prev.pt
+    raw = bytearray(path.read_bytes())
+    at = raw.find((weight + 1)[1000:1004].numpy().tobytes())
+    assert at > 0
+    raw[at] ^= 0x10
+    path.write_bytes(bytes(raw))
+    with pytest.raises(CheckpointError, match=r"latest.pt is corrupt: .* fails its CRC"):
+        ckpt.load(path)
+    state, used = ckpt.load_latest(path)
+    assert used.name == "latest.prev.pt" and state["step"] == 1
+    assert torch.equal(state["w"], weight)
+
+
+def test_a_replay_pt_that_is_not_this_runs_buffer_is_an_error_naming_it(tmp_path):
+    from driving import checkpoint as ckpt
+
+    args = ("train.total_steps=60", "train.start_steps=30", "checkpoint.every=60",
+            "replay.save=true", "eval.every=60", "eval.episodes=1", "eval.final_episodes=0")
+    Workspace(config(*args), run_dir=tmp_path).train()
+    replay_pt = tmp_path / "checkpoints" / "replay.pt"
+    good = ckpt.load(replay_pt)
+    for broken in ({k: v for k, v in good.items() if k != "buffers"},  # latest.pt-like
+                   {**good, "buffers": [{**good["buffers"][0], "head": 10 ** 6}]}):
+        ckpt.save(replay_pt, broken, keep_previous=False)
+        with pytest.raises(CheckpointError, match=r"replay\.pt does not fit this run"):
+            Workspace(config(*args, "train.total_steps=90", "train.resume=true"),
+                      run_dir=tmp_path)
+
+
+def test_a_checkpoint_whose_agent_does_not_fit_names_the_file(tmp_path):
+    from driving import checkpoint as ckpt
+    from driving.training.factory import load_policy
+
+    Workspace(config("train.total_steps=40", "train.start_steps=20", "eval.every=40",
+                     "eval.episodes=1", "eval.final_episodes=0", "checkpoint.every=40"),
+              run_dir=tmp_path).train()
+    latest = tmp_path / "checkpoints" / "latest.pt"
+    state = ckpt.load(latest)
+    for broken in ({**state, "agent": {}},
+                   {**state, "config": {**state["config"],
+                                        "algo": {**state["config"]["algo"], "no_such_arg": 1}}}):
+        ckpt.save(latest, broken, keep_previous=False)
+        with pytest.raises(CheckpointError, match=r"latest\.pt does not fit this run"):
+            load_policy(latest)
+
+
 def test_global_state_is_reset_per_job():
     set_global_state(3, 1)
     a = torch.rand(3)

@@ -18,7 +18,6 @@ import os
 import platform
 import statistics
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +26,7 @@ import torch
 from driving.agents.device import native_bf16
 from driving.agents.td3 import TD3Agent
 from driving.analysis.machine import loadavg
+from driving.files import write_text
 from driving.training.replay import Batch, ReplayBuffer
 
 PIXEL_SHAPE = (120, 160, 3)
@@ -253,9 +253,7 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         },
     }
     if out_path is not None:
-        out_path = Path(out_path)
-        out_path.parent.mkdir(parents=True, exist_ok=True)
-        out_path.write_text(json.dumps(result, indent=2))
+        write_text(out_path, json.dumps(result, indent=2))
     return result
 
 

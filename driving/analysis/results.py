@@ -30,7 +30,7 @@ import numpy as np
 
 from driving.analysis.report import md_head, md_row, wall_minutes
 from driving.experts import ExpertPolicy, LaneFollowingController
-from driving.files import read_jsonl, write_text
+from driving.files import atomic_write, read_jsonl, write_text
 from driving.training.factory import load_policy, make_env, resolve_checkpoint
 from driving.training.metrics import LaneMetrics
 from driving.training.rollout import evaluate
@@ -349,7 +349,7 @@ def curves(rows: dict[str, list[Path]], out_png: Path) -> None:
     axes[1].legend(fontsize=7)
     fig.suptitle("mean and 95 % interval across seeds (training-time evaluations)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out_png, dpi=100)
+    atomic_write(out_png, lambda f: fig.savefig(f, format="png", dpi=100))
     plt.close(fig)
 
 

@@ -265,11 +265,13 @@ def load_policy(checkpoint_or_run_dir: str | Path, device: str = "cpu") -> Loade
     if not isinstance(config, dict) or "algo" not in config:
         raise checkpoint.CheckpointError(f"checkpoint {path}: its config has no algo node, so it "
                                          "is not a training run's checkpoint")
+    from hydra.errors import InstantiationException
     from hydra.utils import instantiate
 
     # The workspace saved the algo node with its spaces filled in: no env is needed.
-    agent = instantiate({**config["algo"], "device": device}, _convert_="all")
-    agent.load_state_dict(state["agent"])
+    with checkpoint.naming(path, also=(InstantiationException,)):
+        agent = instantiate({**config["algo"], "device": device}, _convert_="all")
+        agent.load_state_dict(state["agent"])
     return LoadedPolicy(agent, config, path, int(state.get("step", 0)))
 
 

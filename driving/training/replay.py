@@ -237,13 +237,16 @@ class ReplayBuffer:
         if saved_stack != self.frame_stack:
             raise ValueError(f"replay: the saved buffer stores frame stacks of {saved_stack}, "
                              f"this one {self.frame_stack}: resume with the same obs.frame_stack")
-        n = int(state["filled"])
+        n, head = int(state["filled"]), int(state["head"])
+        if not (0 <= n <= self.capacity and 0 <= head < self.capacity):
+            raise ValueError(f"replay: the saved buffer's filled={n} / head={head} do not fit its "
+                             f"capacity {self.capacity}")
         names = ("obs", "action", "reward", "terminated", "valid")
         for name in names + (("pos",) if self.frame_stack > 1 else ()):
             getattr(self, name)[:n] = state[name].numpy()
         self._pos = int(state.get("episode_pos", 0))
         self.valid[n:] = False
-        self._head, self._filled, self._open = int(state["head"]), n, bool(state["open"])
+        self._head, self._filled, self._open = head, n, bool(state["open"])
         self._num_valid = int(self.valid.sum())
         self.rng.bit_generator.state = state["rng"]
 

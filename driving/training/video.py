@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
+from driving.files import atomic_write
+
 log = logging.getLogger(__name__)
 
 
@@ -83,7 +85,10 @@ class EpisodeVideo:
             self.writer.close()
             self.writer = None
         if self.gif:
-            imageio.mimsave(self.gif_path, self.gif, duration=1000 * self.gif_every / self.fps, loop=0)
+            frames, duration = self.gif, 1000 * self.gif_every / self.fps
+            # atomic: a torn GIF would be newer than its checkpoint and kept by the report's cache
+            atomic_write(self.gif_path, lambda f: imageio.mimsave(f, frames, format="GIF",
+                                                                  duration=duration, loop=0))
             self.gif = []
 
 

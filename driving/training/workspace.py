@@ -39,7 +39,7 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from driving import checkpoint
 from driving.agents.networks import obs_kind
-from driving.files import file_sha256, write_text
+from driving.files import atomic_write, file_sha256, write_text
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
@@ -76,9 +76,8 @@ def copy_autoencoder(checkpoint_path: str, run_dir: Path, digest: str) -> None:
 
     source, copy = Path(checkpoint_path), run_dir / AUTOENCODER_COPY
     if not copy.exists() or file_sha256(copy) != digest:
-        tmp = copy.with_suffix(".tmp")
-        shutil.copyfile(source, tmp)
-        os.replace(tmp, copy)
+        with open(source, "rb") as src:
+            atomic_write(copy, lambda f: shutil.copyfileobj(src, f))
 
 
 def exploration_at(step: int, start: float, final: float | None, decay_steps: int) -> float:
@@ -363,16 +362,17 @@ class Workspace:
             raise checkpoint.CheckpointError(
                 f"checkpoint {path} was trained with another config; differences "
                 f"(saved -> this run):\n  " + "\n  ".join(mismatch))
-        self.agent.load_state_dict(state["agent"])
-        self.step, self.episode = int(state["step"]), int(state["episode"])
-        self.last_eval, self.best_score = float(state["last_eval"]), float(state["best_score"])
-        self.best_score = max(self.best_score, self._saved_best_score())
-        self.last_eval_step = int(state["last_eval_step"])
-        checkpoint.set_rng_state(state["rng"])
-        self.replay.set_rng_state(state["replay_rng"])
-        self.envs.action_space.np_random.bit_generator.state = state["action_space_rng"]
-        if "warmup_rng" in state:  # checkpoints before it was saved draw the warm-up afresh
-            self.warmup_rng.bit_generator.state = state["warmup_rng"]
+        with checkpoint.naming(path):
+            self.agent.load_state_dict(state["agent"])
+            self.step, self.episode = int(state["step"]), int(state["episode"])
+            self.last_eval, self.best_score = float(state["last_eval"]), float(state["best_score"])
+            self.best_score = max(self.best_score, self._saved_best_score())
+            self.last_eval_step = int(state["last_eval_step"])
+            checkpoint.set_rng_state(state["rng"])
+            self.replay.set_rng_state(state["replay_rng"])
+            self.envs.action_space.np_random.bit_generator.state = state["action_space_rng"]
+            if "warmup_rng" in state:  # checkpoints before it was saved draw the warm-up afresh
+                self.warmup_rng.bit_generator.state = state["warmup_rng"]
         if self.replay_path.exists():
             replay = checkpoint.load(self.replay_path)
             saved_step = replay.get("step")
@@ -381,7 +381,8 @@ class Workspace:
                             "between the two writes, or a fallback to the previous checkpoint): "
                             "continuing with it", self.replay_path, int(saved_step), path,
                             self.step)
-            self.replay.load_state_dict(replay)
+            with checkpoint.naming(self.replay_path):
+                self.replay.load_state_dict(replay)
             log.info("resumed replay buffer: %d transitions", len(self.replay))
         else:
             log.warning("resuming without a saved replay buffer (%s does not exist; "

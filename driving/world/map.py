@@ -414,6 +414,11 @@ def _parse_start_pose(data: dict, m: Map) -> tuple[float, float, float] | None:
     return x, y, heading
 
 
+MAP_KEYS = frozenset({"tiles", "tile_size", "objects", "start_tile", "start_pose"})
+"""The top-level keys of a map file (gym-duckietown's); others are warned about, or with strict
+an error."""
+
+
 def parse_map(data: Any, path: str = "<memory>", name: str | None = None, strict: bool = False) -> Map:
     """Validate a loaded YAML document and build a Map (strict: see the module docstring)."""
     if not isinstance(data, dict):
@@ -422,6 +427,10 @@ def parse_map(data: Any, path: str = "<memory>", name: str | None = None, strict
         raise MapError(f"{path}: missing 'tile_size' (metres; 0.585 in most Duckietown maps)")
     ts = _number(data["tile_size"], f"{path}: 'tile_size' (metres)", *TILE_SIZE_RANGE)
     m = Map(name or Path(path).stem, ts, _parse_tiles(data.get("tiles"), path), path=path)
+    unknown = sorted(str(k) for k in data if k not in MAP_KEYS)
+    if unknown:  # a typo (start_pos:, object:) would load a map without it
+        _warn_or_raise(strict, f"{path}: unknown top-level keys {unknown} are ignored "
+                               f"(a map reads {sorted(MAP_KEYS)})")
     unknown_seen: set[str] = set()
     for oname, desc in _object_items(data.get("objects"), path):
         o = _parse_object(oname, desc, m, strict, unknown_seen)
