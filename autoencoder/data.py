@@ -76,7 +76,12 @@ def read_shard(path: str | os.PathLike, frames: bool = True) -> dict[str, np.nda
     zlib error while inflating) or lacks a field.
     """
     try:
-        with np.load(path, allow_pickle=False) as z:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):  # a .npy saved under the shard's name
+            raise ShardError(f"frame shard {path} holds one {type(loaded).__name__}, not the "
+                             "npz archive of fields the collector writes; delete it and run the "
+                             "collector again to rewrite it")
+        with loaded as z:
             missing = [k for k in FIELDS if k not in z.files]
             if missing:
                 raise ShardError(f"frame shard {path} lacks fields {missing}; delete it and run "
@@ -98,7 +103,11 @@ def check_shard(path: str | os.PathLike, frames: int | None = None,
 
     ShardError naming the file and what is wrong otherwise.
     """
-    shard = read_shard(path)
+    _check_arrays(path, read_shard(path), frames, frame_shape)
+
+
+def _check_arrays(path: str | os.PathLike, shard: dict[str, np.ndarray], frames: int | None = None,
+                  frame_shape: Sequence[int] | None = None) -> None:
     images = shard["frames"]
     if images.dtype != np.uint8 or images.ndim != 4:
         raise ShardError(f"frame shard {path}: frames are {images.dtype} {images.shape}, "
@@ -128,10 +137,14 @@ def read_manifest(root: str | os.PathLike) -> dict | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text())
+        manifest = json.loads(path.read_text())
     except ValueError as err:
         raise ValueError(f"{path} is not valid JSON ({err}): restore it or start a new "
                          "out_dir") from err
+    if not isinstance(manifest, dict):
+        raise ValueError(f"{path} holds a JSON {type(manifest).__name__}, not the object of "
+                         "settings the collector writes: restore it or start a new out_dir")
+    return manifest
 
 
 def _expected_frames(manifest: dict | None, shard: int) -> int | None:
@@ -206,6 +219,7 @@ class FrameDataset(Dataset):
         parts, meta, count = [], {k: [] for k in FIELDS if k != "frames"}, 0
         for p in shards:
             shard = read_shard(p)
+            _check_arrays(p, shard)  # misaligned lane targets would skew the probe and the head
             take = len(shard["frames"]) if max_frames is None else min(len(shard["frames"]),
                                                                        max_frames - count)
             parts.append(shard["frames"][:take])

@@ -198,14 +198,20 @@ def load_autoencoder(path, device: str | torch.device = "cpu",
     if missing:
         raise CheckpointMismatch(f"autoencoder checkpoint {path}: missing {missing}; is it an "
                                  "autoencoder checkpoint (scripts/pretrain_autoencoder.py)?")
-    trained_on = tuple(int(v) for v in payload["input_shape"])
+    try:
+        trained_on = tuple(int(v) for v in payload["input_shape"])
+        channels, lane_head = payload["model"]["channels"], bool(payload["model"].get("lane_head", False))
+        if len(trained_on) != 3:
+            raise ValueError(f"input_shape {payload['input_shape']!r} is not (H, W, C)")
+    except (KeyError, TypeError, ValueError, AttributeError) as err:
+        raise CheckpointMismatch(f"autoencoder checkpoint {path}: its input_shape or model record "
+                                 f"is malformed ({type(err).__name__}: {err})") from err
     if input_shape is not None and tuple(int(v) for v in input_shape) != trained_on:
         raise CheckpointMismatch(
             f"autoencoder checkpoint {path} was trained on {trained_on[0]} x {trained_on[1]} x "
             f"{trained_on[2]} frames, but the env gives {' x '.join(str(int(v)) for v in input_shape)}"
             " (set obs.height/obs.width to match, or pretrain on frames of this size)")
-    model = ConvAutoencoder(trained_on, payload["model"]["channels"],
-                            bool(payload["model"].get("lane_head", False)))
+    model = ConvAutoencoder(trained_on, channels, lane_head)
     if model.embedding_dim != int(payload["embedding_dim"]):
         raise CheckpointMismatch(
             f"autoencoder checkpoint {path} records an embedding of {payload['embedding_dim']} "

@@ -363,6 +363,14 @@ def test_encoded_checkpoint_errors(tmp_path):
     not_ae = checkpoint.save(tmp_path / "agent.pt", {"step": 1})
     with pytest.raises(CheckpointMismatch, match=r"agent\.pt: missing"):
         make_env(encoded_env_cfg(not_ae).env, None, encoded_env_cfg(not_ae).obs)
+    from autoencoder.model import load_autoencoder
+
+    good = checkpoint.load(save_model(tmp_path / "good.pt"))
+    for name, broken in (("empty_model", {**good, "model": {}}),
+                         ("text_shape", {**good, "input_shape": "abc"})):
+        path = checkpoint.save(tmp_path / f"{name}.pt", broken)
+        with pytest.raises(CheckpointMismatch, match=rf"{name}\.pt: its input_shape or model"):
+            load_autoencoder(path)
     small = save_model(tmp_path / "small.pt")
     env = make_env(encoded_env_cfg(small, "obs.kind=pixels").env, None,
                    encoded_env_cfg(small, "obs.kind=pixels").obs)

@@ -73,6 +73,21 @@ def test_bad_log_line_names_the_file(tmp_path):
         find_runs([tmp_path])
 
 
+def test_a_bad_overrides_file_names_itself_and_a_stray_byte_in_a_log_is_read_past(tmp_path):
+    fake_run(tmp_path / "r", ["seed=0"], [1.0])
+    overrides = tmp_path / "r" / ".hydra" / "overrides.yaml"
+    overrides.write_text("seed: 3\n")  # a mapping once read as the override 'seed'
+    with pytest.raises(ValueError, match=r"overrides.yaml: holds a dict, not Hydra's list"):
+        find_runs([tmp_path])
+    overrides.write_text("- [unclosed\n")
+    with pytest.raises(ValueError, match=r"overrides.yaml: not readable YAML"):
+        find_runs([tmp_path])
+    stamp = "[2026-12-16 10:00:00,000][x][INFO] - start"
+    (tmp_path / "r" / "train.log").write_bytes(
+        (stamp + "\n").encode() + b"\xff\xfe torn\n" + b"[2026-12-16 10:10:00,000][x][INFO] - end\n")
+    assert wall_minutes(tmp_path / "r") == pytest.approx(10.0)
+
+
 def test_compare_runs_script(tmp_path):
     fake_run(tmp_path / "runs" / "a", ["seed=0"], [1.0, 2.0])
     out = tmp_path / "out"

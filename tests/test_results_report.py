@@ -82,6 +82,10 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "",
                  refresh_missing_metrics=True)
     assert "net_lane_distance_m" in json.loads(cache.read_text())["summary"]  # rerun
+    # A torn cache (a copy cut short, a crash under an older version) is evaluated again.
+    cache.write_text(cache.read_text()[:50])
+    write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
+    assert "net_lane_distance_m" in json.loads(cache.read_text())["summary"]
     # "turned back": episodes whose lane metres exceed their net lane metres (U-turn, circles)
     ahead = {"lane_distance_m": 10.0, "net_lane_distance_m": 10.0}
     back = {"lane_distance_m": 10.0, "net_lane_distance_m": 7.0}
@@ -129,6 +133,10 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     with pytest.raises(ValueError, match="tiny_s0 is only archived"):
         write_report(tmp_path / "runs", tmp_path / "out", rows, {**protocol, "episodes": 3}, [], [],
                      False, "t", "")
+    # an archived cache cannot be rerun: torn, it is an error naming it
+    (kept / "report_eval_own.json").write_text("[1, 2")
+    with pytest.raises(ValueError, match=r"tiny_s0/report_eval_own\.json: not readable JSON"):
+        write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
 
 
 def test_first_step_and_the_ablation_table_read_the_curve(tmp_path):

@@ -93,6 +93,30 @@ def test_the_dataset_names_a_truncated_shard(tmp_path):
         FrameDataset(tmp_path, "train")
 
 
+def test_the_dataset_refuses_a_shard_whose_fields_do_not_line_up(tmp_path):
+    # read_shard alone accepted it: lane targets misaligned with their frames, silently.
+    paths = collection(tmp_path)
+    arrays = shard_arrays(10)
+    arrays["lane"] = arrays["lane"][:3]
+    paths[0].unlink()
+    np.savez(paths[0], **arrays)
+    with pytest.raises(ShardError, match=rf"{paths[0].name}: 10 frames but field lengths"):
+        FrameDataset(tmp_path, "train")
+
+
+def test_a_npy_under_a_shards_name_and_a_list_manifest_are_named(tmp_path):
+    from autoencoder.data import read_manifest
+
+    paths = collection(tmp_path)
+    with open(paths[0], "wb") as f:
+        np.save(f, np.zeros(3))
+    with pytest.raises(ShardError, match=rf"{paths[0].name} holds one ndarray"):
+        read_shard(paths[0])
+    (tmp_path / "manifest.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"manifest.json holds a JSON list"):
+        read_manifest(tmp_path)
+
+
 def test_complete_shards_counts_a_good_collection(tmp_path):
     collection(tmp_path)
     assert complete_shards(tmp_path, 0.5) == 3

@@ -55,7 +55,9 @@ def wall_minutes(run: Path) -> float:
     spans: list[list] = []
     for log_file in run.glob("*.log"):
         first = True
-        for line in log_file.read_text().splitlines():
+        # a log is text the run wrote, but a stray byte (a torn write, a binary tool's output)
+        # must not stop a report: undecodable bytes are replaced
+        for line in log_file.read_text(errors="replace").splitlines():
             if not (line.startswith("[") and len(line) > 24):
                 continue
             try:
@@ -70,6 +72,19 @@ def wall_minutes(run: Path) -> float:
     return total / 60 if total > 0 else math.nan
 
 
+def _overrides(path: Path) -> list:
+    """A run's .hydra/overrides.yaml: the list of command-line overrides; ValueError naming the
+    file where it is not one."""
+    try:
+        overrides = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: not readable YAML ({err})") from err
+    if overrides is not None and not isinstance(overrides, list):
+        raise ValueError(f"{path}: holds a {type(overrides).__name__}, not Hydra's list of "
+                         "overrides (key=value strings)")
+    return overrides or []
+
+
 def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
     """Every folder under `roots` (runs or sweep folders) that holds an eval.jsonl."""
     runs = []
@@ -80,7 +95,7 @@ def find_runs(roots: list[str | os.PathLike]) -> list[Run]:
         for ev in sorted(root.rglob("eval.jsonl")):
             folder = ev.parent
             ov_path = folder / ".hydra" / "overrides.yaml"
-            overrides = yaml.safe_load(ov_path.read_text()) if ov_path.exists() else []
+            overrides = _overrides(ov_path) if ov_path.exists() else []
             evals = read_jsonl(ev)
             train = read_jsonl(folder / "train.jsonl")
             minutes = wall_minutes(folder)

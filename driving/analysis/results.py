@@ -98,8 +98,8 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
         return _archived_eval(run, cache, protocol, require)
     path = resolve_checkpoint(run)
     identity = {"file": path.name, "bytes": path.stat().st_size, "mtime_ns": path.stat().st_mtime_ns}
-    if cache.exists():
-        saved = json.loads(cache.read_text())
+    saved = _read_cache(cache) if cache.exists() else None
+    if saved is not None:
         if (saved.get("protocol") == protocol and saved.get("identity", identity) == identity
                 and set(require) <= set(saved.get("summary", {}))):
             changed = False
@@ -132,6 +132,26 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
     return result
 
 
+def read_json_object(path: Path) -> dict[str, Any]:
+    """A JSON file holding an object with a "summary"; ValueError naming the file otherwise."""
+    try:
+        data = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path}: not readable JSON ({err}); a torn or foreign file") from err
+    if not isinstance(data, dict) or not isinstance(data.get("summary"), dict):
+        raise ValueError(f"{path}: not an evaluation record (a JSON object with a 'summary')")
+    return data
+
+
+def _read_cache(cache: Path) -> dict[str, Any] | None:
+    """A run's own cached evaluation, or None (to evaluate again) where it is unreadable."""
+    try:
+        return read_json_object(cache)
+    except ValueError as err:
+        log.warning("%s; evaluating the run again", err)
+        return None
+
+
 def _same_number(a: Any, b: Any) -> bool:
     """a == b, NaN equal to NaN (a run without a log has a NaN wall time)."""
     return a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b))
@@ -148,7 +168,7 @@ def _archived_eval(run: Path, cache: Path, protocol: dict, require: tuple[str, .
     if not cache.exists():
         raise FileNotFoundError(f"{cache}: run {run.name} is only archived (no checkpoints) and "
                                 "has no evaluation of this kind: pass runs_root holding its folder")
-    saved = json.loads(cache.read_text())
+    saved = read_json_object(cache)
     if saved.get("protocol") != protocol:
         raise ValueError(f"{cache}: run {run.name} is only archived, evaluated under protocol "
                          f"{saved.get('protocol')}, not {protocol}: pass runs_root holding its folder "
@@ -301,7 +321,7 @@ def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: floa
         runs = _present(runs_root, name, folders, "results.json", archive)
         if not runs:
             continue
-        finals = [json.loads((r / "results.json").read_text())["summary"] for r in runs]
+        finals = [read_json_object(r / "results.json")["summary"] for r in runs]
         curves_ = [read_jsonl(r / "eval.jsonl") for r in runs]
         cells_ = [_cell([f[key] for f in finals], fmt) for key, _, fmt in ABLATION_COLUMNS]
         cells_[0] += _per_seed(finals)

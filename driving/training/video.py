@@ -19,12 +19,33 @@ from driving.files import atomic_write
 log = logging.getLogger(__name__)
 
 
-def h264_writer(path: str | os.PathLike, fps: int):
-    """An imageio writer of browser-playable H.264 (yuv420p, even sides kept as they are)."""
-    import imageio.v2 as imageio
+class H264File:
+    """An imageio writer of browser-playable H.264 (yuv420p, even sides kept as they are) into a
+    hidden part file beside `path`, renamed to `path` on close: a killed run leaves no torn
+    mp4 under a video's name."""
 
-    return imageio.get_writer(path, fps=int(fps), codec="libx264", macro_block_size=2,
-                              pixelformat="yuv420p")
+    def __init__(self, path: str | os.PathLike, fps: int):
+        import imageio.v2 as imageio
+
+        self.path = Path(path)
+        self.part = self.path.with_name(f".{self.path.stem}.part{self.path.suffix}")
+        self._writer = imageio.get_writer(self.part, fps=int(fps), codec="libx264",
+                                          macro_block_size=2, pixelformat="yuv420p")
+
+    def append_data(self, frame: np.ndarray) -> None:
+        self._writer.append_data(frame)
+
+    def close(self, discard: bool = False) -> None:
+        self._writer.close()
+        if discard:
+            self.part.unlink(missing_ok=True)
+        else:
+            os.replace(self.part, self.path)
+
+
+def h264_writer(path: str | os.PathLike, fps: int) -> H264File:
+    """An H.264 mp4 writer (H264File) for `path`."""
+    return H264File(path, fps)
 
 
 def overlay(frame: np.ndarray, info: dict, reward: float, total: float) -> np.ndarray:
@@ -145,7 +166,5 @@ class VideoRecorder:
 
     def _close_writer(self, discard: bool = False) -> None:
         if self._writer is not None:
-            self._writer.close()
-            if discard and self._path is not None and self._path.exists():
-                self._path.unlink()
+            self._writer.close(discard=discard)
         self._writer = None
