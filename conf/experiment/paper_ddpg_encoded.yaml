@@ -1,7 +1,7 @@
 # @package _global_
 # DDPG on the frozen autoencoder's 480-dim embeddings (sections 3.3.2, 4.2): MLPs of
 # 400 -> 300, the replay stores 480 floats. Needs a pretrained encoder:
-#   python scripts/train.py +experiment=ddpg_encoded obs.checkpoint=/abs/path/best.pt
+#   python scripts/train.py +experiment=paper_ddpg_encoded obs.checkpoint=/abs/path/best.pt
 # MLP updates are cheap, so this budget is larger than the pixel presets'.
 defaults:
   - override /algo: ddpg_modified
