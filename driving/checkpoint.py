@@ -22,6 +22,7 @@ import random
 import reprlib
 import struct
 import zipfile
+import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -95,9 +96,12 @@ def _damaged_member(path: Path) -> str | None:
     the file is no zip (torch.load then says why)."""
     try:
         with zipfile.ZipFile(path) as archive:
+            if all(info.CRC == 0 for info in archive.infolist()):
+                return None  # written with torch's CRCs turned off: nothing to check
             return archive.testzip()
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError):
-        return None
+    except (zipfile.BadZipFile, OSError, EOFError, ValueError, RuntimeError, NotImplementedError,
+            zlib.error):
+        return None  # an odd or foreign zip: torch.load says what it makes of it
 
 
 def load(path: str | os.PathLike, map_location: str | torch.device = "cpu",
@@ -128,12 +132,12 @@ def naming(path: str | os.PathLike, also: tuple[type[BaseException], ...] = ()):
     CheckpointError naming the file: the payload unpickled, but is not what the caller saved."""
     try:
         yield
-    except CheckpointError:
-        raise
+    except (CheckpointError, torch.OutOfMemoryError):
+        raise  # already named; a device out of memory is no fault of the file
     except (KeyError, ValueError, TypeError, RuntimeError, IndexError, *also) as err:
         raise CheckpointError(
             f"checkpoint {path} does not fit this run: {type(err).__name__}: {err} (another "
-            "kind of file, or written by another version; delete it, or resume from another)"
+            "kind of file, or written by another version of the config)"
         ) from err
 
 

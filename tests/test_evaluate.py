@@ -177,3 +177,13 @@ def test_episode_video_writes_a_readable_gif_and_no_temporary(tmp_path):
     frames = imageio.mimread(tmp_path / "episode_00.gif")
     assert len(frames) == 5
     assert sorted(p.name for p in tmp_path.iterdir()) == ["episode_00.gif", "episode_00.mp4"]
+
+
+def test_a_video_closed_before_its_first_frame_leaves_nothing_and_raises_nothing(tmp_path):
+    # an episode that fails before its first step: the finally's close() must not replace
+    # the real error with a FileNotFoundError for the part file imageio never made
+    from driving.training.video import H264File
+
+    video = H264File(tmp_path / "episode_00.mp4", fps=10)
+    video.close()
+    assert list(tmp_path.iterdir()) == []

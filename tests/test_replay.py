@@ -256,3 +256,10 @@ def test_frame_stack_memory_and_shapes():
         ReplayBuffer.bytes_per_slot((120, 160, 3), np.uint8, 2) + 4
     with pytest.raises(ValueError, match=r"HxWx\(c\*3\)"):
         ReplayBuffer((120, 160, 4), np.uint8, 2, capacity=4, frame_stack=3)
+
+
+def test_a_fresh_buffer_round_trips_its_state():
+    fresh = ReplayBuffer((3,), np.float32, 2, 10)
+    other = ReplayBuffer((3,), np.float32, 2, 10)
+    other.load_state_dict(fresh.state_dict())  # head -1, nothing filled: not "does not fit"
+    assert len(other) == 0

@@ -206,6 +206,13 @@ def test_a_flipped_bit_in_a_weight_is_caught_and_the_previous_checkpoint_used(tm
     state, used = ckpt.load_latest(path)
     assert used.name == "latest.prev.pt" and state["step"] == 1
     assert torch.equal(state["w"], weight)
+    # a file written with torch's CRCs turned off has none to check: it loads
+    torch.serialization.set_crc32_options(False)
+    try:
+        ckpt.save(tmp_path / "no_crc.pt", {"w": weight})
+    finally:
+        torch.serialization.set_crc32_options(True)
+    assert torch.equal(ckpt.load(tmp_path / "no_crc.pt")["w"], weight)
 
 
 def test_a_replay_pt_that_is_not_this_runs_buffer_is_an_error_naming_it(tmp_path):
@@ -239,6 +246,12 @@ def test_a_checkpoint_whose_agent_does_not_fit_names_the_file(tmp_path):
         ckpt.save(latest, broken, keep_previous=False)
         with pytest.raises(CheckpointError, match=r"latest\.pt does not fit this run"):
             load_policy(latest)
+    # a device this machine lacks is not the file's fault
+    if not torch.cuda.is_available():
+        ckpt.save(latest, state, keep_previous=False)
+        with pytest.raises(RuntimeError, match="torch sees no CUDA device") as err:
+            load_policy(latest, device="cuda")
+        assert not isinstance(err.value, CheckpointError)
 
 
 def test_global_state_is_reset_per_job():

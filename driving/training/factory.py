@@ -153,6 +153,8 @@ def run_env(config: dict, run_dir: Path, render_mode: str | None = None,
     if ("map" in env_kwargs and env_kwargs["map"] != saved.get("map")
             and saved.get("start_pose") is not None and "start_pose" not in env_kwargs):
         # the pose the run started from belongs to its own map: on another, draw the starts
+        log.info("run %s started from env.kwargs.start_pose on map %s; on map %s its starts "
+                 "are drawn", run_dir, saved.get("map"), env_kwargs["map"])
         env_kwargs = {**env_kwargs, "start_pose": None}
     env_cfg["kwargs"] = {**saved, **env_kwargs}
     if max_episode_steps is not None:
@@ -265,9 +267,12 @@ def load_policy(checkpoint_or_run_dir: str | Path, device: str = "cpu") -> Loade
     if not isinstance(config, dict) or "algo" not in config:
         raise checkpoint.CheckpointError(f"checkpoint {path}: its config has no algo node, so it "
                                          "is not a training run's checkpoint")
+    import torch
     from hydra.errors import InstantiationException
     from hydra.utils import instantiate
 
+    if str(device).startswith("cuda") and not torch.cuda.is_available():
+        raise RuntimeError(f"device={device} but torch sees no CUDA device")
     # The workspace saved the algo node with its spaces filled in: no env is needed.
     with checkpoint.naming(path, also=(InstantiationException,)):
         agent = instantiate({**config["algo"], "device": device}, _convert_="all")

@@ -238,7 +238,7 @@ class ReplayBuffer:
             raise ValueError(f"replay: the saved buffer stores frame stacks of {saved_stack}, "
                              f"this one {self.frame_stack}: resume with the same obs.frame_stack")
         n, head = int(state["filled"]), int(state["head"])
-        if not (0 <= n <= self.capacity and 0 <= head < self.capacity):
+        if not (0 <= n <= self.capacity and -1 <= head < self.capacity and (head >= 0 or n == 0)):
             raise ValueError(f"replay: the saved buffer's filled={n} / head={head} do not fit its "
                              f"capacity {self.capacity}")
         names = ("obs", "action", "reward", "terminated", "valid")

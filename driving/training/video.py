@@ -39,7 +39,7 @@ class H264File:
         self._writer.close()
         if discard:
             self.part.unlink(missing_ok=True)
-        else:
+        elif self.part.exists():  # imageio makes the file at the first frame: none, no video
             os.replace(self.part, self.path)
 
 
