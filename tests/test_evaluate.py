@@ -187,3 +187,22 @@ def test_a_video_closed_before_its_first_frame_leaves_nothing_and_raises_nothing
     video = H264File(tmp_path / "episode_00.mp4", fps=10)
     video.close()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_episode_that_fails_part_way_leaves_no_video_under_its_name(tmp_path):
+    # render_video and the report's GIF close with discard=True when an episode raises
+    from driving.training.video import EpisodeVideo
+
+    env = gym.make("duckdrive/LaneFollowing-v0", map="loop", observation="state",
+                   render_mode="rgb_array", max_episode_steps=8)
+    video = EpisodeVideo(tmp_path, fps=10, gif_frames=5, gif_scale=0.25, gif_every=1)
+    _, info = env.reset(seed=0)
+    on_step, _ = video.begin(0)
+    for _ in range(3):  # part of an episode, then it fails
+        _, reward, _, _, info = env.step(env.action_space.sample())
+        on_step(env.unwrapped, info, reward, reward)
+    assert any(p.name.endswith(".part.mp4") for p in tmp_path.iterdir())
+    video.close(discard=True)
+    video.close()  # the finally after it: nothing left to write
+    env.close()
+    assert list(tmp_path.iterdir()) == []

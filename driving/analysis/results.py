@@ -393,6 +393,9 @@ def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: d
         video.gif_path = out_gif
         try:
             evaluate(env, policy, 1, protocol["seed"], video.begin)
+        except BaseException:
+            video.close(discard=True)  # no half-episode GIF under the row's name
+            raise
         finally:
             video.close()
             env.close()

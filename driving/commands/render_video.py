@@ -65,6 +65,9 @@ def main(cfg: DictConfig) -> None:
 
     try:
         summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), on_episode)
+    except BaseException:
+        video.close(discard=True)  # the failed episode's part file goes, not under its name
+        raise
     finally:
         video.close()
         env.close()

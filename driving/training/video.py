@@ -99,12 +99,16 @@ class EpisodeVideo:
 
         return on_step, None
 
-    def close(self) -> None:
+    def close(self, discard: bool = False) -> None:
+        """Finish the episode's mp4 (and, after the first episode, the GIF); discard: an episode
+        that failed part-way leaves neither (what was written is no video of an episode)."""
         import imageio.v2 as imageio
 
         if self.writer is not None:
-            self.writer.close()
+            self.writer.close(discard=discard)
             self.writer = None
+        if discard:
+            self.gif = []  # frames of the episode in progress only: begin(1) wrote episode 0's
         if self.gif:
             frames, duration = self.gif, 1000 * self.gif_every / self.fps
             # atomic: a torn GIF would be newer than its checkpoint and kept by the report's cache
