@@ -170,7 +170,7 @@ def test_a_worse_evaluation_never_replaces_best_pt(tmp_path, monkeypatch):
 
     scores = iter([5.0, 3.0, 4.0, 0.0])
 
-    def scripted(env, policy, n, seed, on_episode=None, starts=None):
+    def scripted(env, policy, n, seed, on_episode=None, starts=None, progress=None):
         score = next(scores)
         return {"clean_lane_distance_m": score, "episode_return": score, "episodes": n}, []
 

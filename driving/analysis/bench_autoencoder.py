@@ -4,7 +4,7 @@
     python scripts/benchmark.py autoencoder threads=2 batch_size=128
 
 Random uint8 frames (speed does not depend on content). Every figure carries
-/proc/loadavg read right after it, and the bf16 / channels_last variants are
+/proc/loadavg read before and right after it, and the bf16 / channels_last variants are
 also given as ratios to fp32 measured in the same run: the machine is shared, so
 absolute numbers drift with the load while same-run ratios mostly do not.
 """
@@ -35,6 +35,13 @@ def _rate(fn, items: int, repeats: int) -> float:
     return items * repeats / (time.perf_counter() - start)
 
 
+
+def _figure(fn, items: int, repeats: int) -> dict:
+    """A rate of `fn` with /proc/loadavg read before it and right after it."""
+    before = loadavg()
+    rate = _rate(fn, items, repeats)
+    return {"value": round(rate, 1), "loadavg_before": before, "loadavg": loadavg()}
+
 def run(threads: int = 1, batch_size: int = 64, train_steps: int = 4, encode_batch: int = 256,
         encode_repeats: int = 3, single_repeats: int = 200, height: int = 120,
         width: int = 160) -> dict[str, Any]:
@@ -55,16 +62,16 @@ def run(threads: int = 1, batch_size: int = 64, train_steps: int = 4, encode_bat
         if channels_last:
             model = model.to(memory_format=torch.channels_last)
         optimizer = torch.optim.Adam(model.parameters(), lr=2e-4)
-        rate = _rate(lambda m=model, o=optimizer, b=bf16, c=channels_last: train_step(m, o, frames, b, c),
-                     batch_size, train_steps)
-        out["pretrain_images_per_s"][name] = {"value": round(rate, 1), "loadavg": loadavg()}
+        out["pretrain_images_per_s"][name] = _figure(
+            lambda m=model, o=optimizer, b=bf16, c=channels_last: train_step(m, o, frames, b, c),
+            batch_size, train_steps)
         model.eval()
-        rate = _rate(lambda m=model, b=bf16, c=channels_last: m.encode(batch, bf16=b, channels_last=c),
-                     encode_batch, encode_repeats)
-        out["encode_frames_per_s"][name] = {"value": round(rate, 1), "loadavg": loadavg()}
-        rate = _rate(lambda m=model, b=bf16, c=channels_last: m.encode(single, bf16=b, channels_last=c),
-                     1, single_repeats)
-        out["encode_single_frame_per_s"][name] = {"value": round(rate, 1), "loadavg": loadavg()}
+        out["encode_frames_per_s"][name] = _figure(
+            lambda m=model, b=bf16, c=channels_last: m.encode(batch, bf16=b, channels_last=c),
+            encode_batch, encode_repeats)
+        out["encode_single_frame_per_s"][name] = _figure(
+            lambda m=model, b=bf16, c=channels_last: m.encode(single, bf16=b, channels_last=c),
+            1, single_repeats)
     # What EncodeObservation runs per env step: BatchNorm folded into the convs, inference mode.
     model = ConvAutoencoder(shape).eval()
     fused = model.inference_encoder()
@@ -73,8 +80,8 @@ def run(threads: int = 1, batch_size: int = 64, train_steps: int = 4, encode_bat
         with torch.inference_mode():
             fused(to_input(torch.from_numpy(single)[None], channels_last=True))
 
-    out["encode_single_frame_per_s"]["fused_bn_channels_last"] = {
-        "value": round(_rate(fused_single, 1, single_repeats), 1), "loadavg": loadavg()}
+    out["encode_single_frame_per_s"]["fused_bn_channels_last"] = _figure(fused_single, 1,
+                                                                         single_repeats)
     for key in ("pretrain_images_per_s", "encode_frames_per_s", "encode_single_frame_per_s"):
         base = out[key]["fp32"]["value"]
         out[key.replace("_per_s", "_ratio_to_fp32")] = {

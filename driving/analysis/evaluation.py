@@ -69,7 +69,8 @@ def evaluate_policy(cfg: DictConfig, out: Path) -> dict[str, float]:
                 lambda env: video.init(env, f"episode_{k:02d}"))
 
     try:
-        summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), on_episode)
+        summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), on_episode,
+                                    progress="evaluate")
         video.save()
     finally:
         env.close()

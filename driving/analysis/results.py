@@ -122,7 +122,8 @@ def evaluate_run(run: Path, protocol: dict, map_name: str | None = None,
     env = policy.make_env(None, protocol["max_episode_steps"], **(env_kwargs or {}),
                           **({"map": map_name} if map_name else {}))
     try:
-        summary, records = evaluate(env, policy, protocol["episodes"], protocol["seed"])
+        summary, records = evaluate(env, policy, protocol["episodes"], protocol["seed"],
+                                    progress=f"{run.name} ({map_name or tag or 'own'})")
     finally:
         env.close()
     result = {"protocol": protocol, "identity": identity, "checkpoint": policy.checkpoint.name,

@@ -64,7 +64,8 @@ def main(cfg: DictConfig) -> None:
         return on_step, None
 
     try:
-        summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), on_episode)
+        summary, records = evaluate(env, policy, int(cfg.episodes), int(cfg.seed), on_episode,
+                                    progress="render")
     except BaseException:
         video.close(discard=True)  # the failed episode's part file goes, not under its name
         raise

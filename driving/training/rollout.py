@@ -67,15 +67,23 @@ def rollout(env: Any, policy: Policy, start: Start | None = None,
 
 def evaluate(env: Any, policy: Policy, episodes: int, seed: int,
              on_episode: Callable[[int], tuple[OnStep | None, Callable | None]] | None = None,
-             starts: list[Start] | None = None) -> tuple[dict[str, float], list[dict[str, Any]]]:
+             starts: list[Start] | None = None, progress: str | None = None
+             ) -> tuple[dict[str, float], list[dict[str, Any]]]:
     """`episodes` episodes from the env's seeded starts: (summary, per-episode records).
 
     on_episode(k) may return (on_step, on_reset) callbacks for episode k (videos).
+    progress: a label for a progress bar over the episodes (None: no bar; 20 episodes of
+    1000 rendered steps take minutes).
     """
+    from tqdm import tqdm
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
     metrics = metrics_for(env)
     starts = starts if starts is not None else metrics.starts(env, int(episodes), int(seed))
     records = []
-    for k, start in enumerate(starts):
-        on_step, on_reset = on_episode(k) if on_episode is not None else (None, None)
-        records.append(rollout(env, policy, start, metrics, on_step, on_reset).record())
+    with logging_redirect_tqdm(), tqdm(starts, desc=progress, unit="episode", leave=False,
+                                       disable=progress is None, dynamic_ncols=True) as bar:
+        for k, start in enumerate(bar):
+            on_step, on_reset = on_episode(k) if on_episode is not None else (None, None)
+            records.append(rollout(env, policy, start, metrics, on_step, on_reset).record())
     return summarize(records), records

@@ -293,7 +293,9 @@ class Workspace:
 
         t0 = time.perf_counter()
         summary, records = evaluate(self.eval_env, lambda obs: self.agent.act(obs, explore=False),
-                                    n, self.eval_seed, on_episode, starts)
+                                    n, self.eval_seed, on_episode, starts,
+                                    progress=f"{'final ' if final else ''}eval at {self.step}"
+                                    if self._train.progress else None)
         video_path = self.video.save()
         score = float(summary.get(self.criterion, math.nan))
         self.last_eval, self.last_eval_step = score, self.step
