@@ -352,3 +352,27 @@ def test_a_run_saved_with_the_old_default_reward_still_evaluates(tmp_path, caplo
     assert "evaluated with the env's goal reward" in caplog.text
     assert "computes its own; ignored" in caplog.text
 
+
+
+def test_a_resume_continues_the_envs_own_curriculum(tmp_path):
+    # env.kwargs.curriculum_steps counts the env's own steps; a resumed run's fresh env began
+    # that count at 0 again, so its goals shrank back to curriculum_start.
+    from driving.training.workspace import Workspace
+
+    run = ["env=goal_navigation", "algo=td3", "obs=vector", "train.total_steps=120",
+           "train.start_steps=50", "algo.batch_size=16", "algo.vector_hidden=[16,16]",
+           "eval.every=1000", "eval.episodes=1", "eval.final_episodes=1", "eval.video=false",
+           "env.max_episode_steps=30", "replay.capacity=500", "train.num_threads=1",
+           "env.kwargs.curriculum_steps=1000", "env.kwargs.curriculum_start=1.0"]
+    Workspace(_compose(run), run_dir=tmp_path).train()
+    resumed = Workspace(_compose([*run, "train.total_steps=200", "train.resume=true"]),
+                        run_dir=tmp_path)
+    try:
+        env = resumed.envs.env.unwrapped
+        assert resumed.step == 120 and env.total_steps == 120
+        lo, hi = env.goal_distance_range()
+        assert hi > env.curriculum_start
+        resumed.train()
+        assert env.total_steps == 200
+    finally:
+        resumed.close()

@@ -37,7 +37,7 @@ kwargs:
   collision_distance: 0.15      # nearest range reading (from the axle) below this ends the episode; null: footprint only
   goal_distance: [0.5, 3.5]     # goal sampled this far from the start (m)
   curriculum_steps: 0           # >0: the upper goal distance grows from curriculum_start over this many env steps
-                                # (the env's own count: not saved by a resume, and the eval env counts its own;
+                                # (the env's own count, continued by a train.resume; the eval env counts its own;
                                 # a training run wants train.curriculum, driven by the run's step, as nav_td3 has)
   curriculum_start: 1.0
   start_pose: null              # [x, y, heading_rad] for a fixed start

@@ -19,7 +19,8 @@ as fixed boxes, and `obstacles.boxes` boxes and `obstacles.cylinders` cylinders.
 The goal is sampled in free space at a distance from the start in
 `goal_distance`; with `curriculum_steps` > 0 the upper end grows linearly from
 `curriculum_start` to `goal_distance[1]` over that many steps of this env (each
-env of a vector env counts its own).
+env of a vector env counts its own; a resumed training run continues the count,
+`restore_step_count`).
 
 Observation (float32): the sensor readings, goal distance, goal angle relative
 to the heading (counter-clockwise positive), and, with `include_velocity`, the
@@ -284,6 +285,13 @@ class GoalNavigationEnv(gym.Env):
                 else min(1.0, self.total_steps / self.curriculum_steps))
         top = min(hi, self.curriculum_start) + (hi - min(hi, self.curriculum_start)) * frac
         return min(lo, top), top
+
+    def restore_step_count(self, steps: int) -> None:
+        """Continue the env's own step count (and so its own curriculum, `curriculum_steps`)
+        from `steps`: a resumed run's fresh env would start it at 0 again."""
+        if int(steps) < 0:
+            raise ValueError(f"restore_step_count: steps must be >= 0, got {steps}")
+        self.total_steps = int(steps)
 
     def set_curriculum_progress(self, fraction: float | None) -> None:
         """Drive the curriculum from outside (a trainer's progress in [0, 1]); None: own steps."""

@@ -389,6 +389,9 @@ class Workspace:
         else:
             log.warning("resuming without a saved replay buffer (%s does not exist; "
                         "replay.save=true writes it): it refills from empty", self.replay_path)
+        own = (self.config["env"].get("kwargs") or {}).get("curriculum_steps") or 0
+        if int(own) > 0:  # the env's own curriculum counts its own steps: continue it too
+            self.envs.call("restore_step_count", self.step // int(self._train.num_envs))
         log.info("resumed %s at step %d", path, self.step)
 
     def _saved_best_score(self) -> float:
