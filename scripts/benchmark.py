@@ -1,4 +1,4 @@
-"""Benchmarks, JSON out: python scripts/benchmark.py env|agent|autoencoder|train [out=PATH].
+"""Benchmarks, JSON out: python scripts/benchmark.py env|agent|autoencoder|train|sim2real [out=PATH].
 
 Thin wrapper: the body is driving/commands/benchmark.py, also run as `duckdrive benchmark ...`.
 """

@@ -29,3 +29,12 @@ def test_agent_options_reach_its_run_and_others_get_no_out(tmp_path, monkeypatch
     assert json.loads(out.read_text()) == {"ok": "agent"}
     benchmark.main(["env", "steps=10", f"out={tmp_path / 'env.json'}"])
     assert calls["env"] == ((), {"steps": 10})
+
+
+def test_every_suite_is_reachable_and_sim2real_takes_its_steps(tmp_path, monkeypatch):
+    for suite, name in benchmark.SUITES.items():
+        assert callable(importlib.import_module(name).run), suite
+    mod = importlib.import_module(benchmark.SUITES["sim2real"])
+    monkeypatch.setattr(mod, "run", lambda **kw: {"sim2real": kw})
+    benchmark.main(["sim2real", "steps=5", f"out={tmp_path / 's.json'}"])
+    assert json.loads((tmp_path / "s.json").read_text()) == {"sim2real": {"steps": 5}}

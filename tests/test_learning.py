@@ -410,6 +410,7 @@ def test_train_benchmark_splits_the_warm_up_from_the_steady_loop():
 
     row = measure("state", 160, overlap=False, num_envs=1, autoencoder=None)
     assert row["warmup_steps"] == 40 and row["updates"] > 0
+    assert len(row["loadavg_before"].split()) == 5 and len(row["loadavg"].split()) == 5
     assert 0 < row["warmup_env_s"] < row["env_s"] and 0 < row["warmup_wall_s"] < row["wall_s"]
     assert row["steady_env_steps_per_s"] > 0
     # overlap can at best hide the shorter of (env after the warm-up, updates): never below 1

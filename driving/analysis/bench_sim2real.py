@@ -1,12 +1,14 @@
 """What each sim-to-real knob costs per env step: 120 x 160, EGL, one core, JSON out.
 
+    python scripts/benchmark.py sim2real [steps=200] [out=PATH]
     python -m driving.analysis.bench_sim2real [--steps 200] [--out PATH]
 
 Each knob runs alone (the others off) in one spawned worker pinned to one core
 with LP_NUM_THREADS=1 (llvmpipe otherwise spreads a render over every core), and
 the baseline (every knob off) runs again right before it, so each figure is a
 difference of two measurements taken seconds apart on this shared machine. Every
-figure carries /proc/loadavg read right after it.
+figure carries /proc/loadavg read right after it (and the baseline's, read after
+the baseline, right before it).
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ fresh run folder: sequential (one env in the learner's process, env step then
 update), and overlapped (`train.overlap=true`: the env steps in a spawned worker
 while the learner updates; with `num_envs` workers). The figure is env steps and
 updates per second of the whole loop (wall clock from the first step to the
-last, construction and evaluation excluded), with /proc/loadavg beside it; the
+last, construction and evaluation excluded), with /proc/loadavg read before and after; the
 ratio overlapped / sequential is what the variants are compared by. The sequential row
 also splits its wall clock into env stepping, updates and the rest, and `overlap_bound` is
 the ratio overlap could at best reach on two cores: the warm-up's env steps have no updates
@@ -58,6 +58,7 @@ def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str
                  "env.max_episode_steps=200"]
     if "encoded" in obs:
         overrides.append(f"obs.checkpoint={autoencoder}")
+    load_before = loadavg()
     with tempfile.TemporaryDirectory() as run_dir:
         ws = Workspace(_config(overrides), run_dir=run_dir)
         t0 = time.perf_counter()
@@ -75,7 +76,7 @@ def measure(obs: str, steps: int, overlap: bool, num_envs: int, autoencoder: str
            "env_s": round(env_s, 2), "update_s": round(update_s, 2),
            "warmup_steps": start, "warmup_wall_s": round(timing["warmup_wall_s"], 2),
            "steady_env_steps_per_s": round((steps - start) / steady_wall, 1),
-           "loadavg": loadavg()}
+           "loadavg_before": load_before, "loadavg": loadavg()}
     if not overlap:
         # What overlap could at best give this loop on two cores: after the warm-up the env
         # step and the updates side by side; the warm-up's env steps and the rest (acting, the

@@ -4,6 +4,7 @@
     duckdrive benchmark agent        # TD3 updates/s, replay bytes/transition
     duckdrive benchmark autoencoder  # pretraining images/s, encode frames/s
     duckdrive benchmark train [autoencoder=AE.pt]  # whole-loop steps/s, sequential vs overlapped
+    duckdrive benchmark sim2real [steps=200]       # step cost of each sim-to-real knob, one core
     duckdrive benchmark env out=docs/benchmarks/env.json
     duckdrive benchmark agent num_threads=1 pixel_batches=64 vector_batches=64  # a quick look
 
@@ -25,6 +26,7 @@ SUITES = {
     "agent": "driving.analysis.bench_agent",
     "autoencoder": "driving.analysis.bench_autoencoder",
     "train": "driving.analysis.bench_train",
+    "sim2real": "driving.analysis.bench_sim2real",
 }
 
 
