@@ -404,15 +404,17 @@ conclusions: |
   learner. That in-series run reproduced encoded_n3b15_s0, run two code versions earlier,
   bit for bit (the same return and lane metres at every evaluation).
 
-  **Not done, and why.** The frame-stack lever on pixels (`obs.frame_stack=3`; its first seed
-  is under way and resumes from its checkpoints; each DrQ pixel run is about 1.5 hours of a
+  **Not done, and why.** The frame-stack lever on pixels (`obs.frame_stack=3`; a first seed
+  is training on the AVX2 machine, from its start again: the first try ended before its first checkpoint; each DrQ pixel run is about 1.5 hours of a
   core here, 3 seeds about 5) and LayerNorm on pixels (not trained; `algo.layer_norm` then
   acted on vector inputs only and was silently ignored for pixels, mended since); the
   expert warm-up, n-step and DrQ levers one at a time on pixels; the generalisation and
-  appearance tables' net lane metres (their evaluations predate the metric). The
-  best-checkpoint criterion (clean lane metres) still counts a circle's lane metres; for the
-  agents that lap the two differ by at most the metres before a U-turn (0.4 of 28.6 m for the
-  DrQ agents), and a net criterion could change which checkpoint a circling run keeps.
+  appearance tables' net lane metres (their evaluations predate the metric). These
+  runs kept best.pt by clean lane metres (the default when they ran), which counts a circle's
+  lane metres; for the agents that lap the two differ by at most the metres before a U-turn
+  (0.4 of 28.6 m for the DrQ agents). New runs keep it by clean net lane metres, which circles
+  cannot game (the default since 2026-12-18: an AVX2 DrQ seed's circles at 15,000 steps, 25.5
+  lane metres and 3.8 net, had become its best.pt under the old one).
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}

@@ -148,7 +148,7 @@ def test_best_checkpoint_keeps_the_best_driving_evaluation(tmp_path):
     ws = Workspace(config(*TINY_STATE), run_dir=tmp_path)
     ws.train()
     evals = [json.loads(line) for line in (tmp_path / "eval.jsonl").read_text().splitlines()]
-    assert all(e["criterion"] == "clean_lane_distance_m" for e in evals)
+    assert all(e["criterion"] == "clean_net_lane_distance_m" for e in evals)
     best = max(evals, key=lambda e: e["score"])
     state = torch.load(tmp_path / "checkpoints" / "best.pt", weights_only=True)
     assert state["step"] == best["step"] and state["best_score"] == best["score"]
@@ -172,7 +172,7 @@ def test_a_worse_evaluation_never_replaces_best_pt(tmp_path, monkeypatch):
 
     def scripted(env, policy, n, seed, on_episode=None, starts=None, progress=None):
         score = next(scores)
-        return {"clean_lane_distance_m": score, "episode_return": score, "episodes": n}, []
+        return {"clean_net_lane_distance_m": score, "episode_return": score, "episodes": n}, []
 
     monkeypatch.setattr(workspace_mod, "evaluate", scripted)
     ws = Workspace(config(*TINY_STATE, "eval.every=80", "checkpoint.every=80"), run_dir=tmp_path)
@@ -184,6 +184,31 @@ def test_a_worse_evaluation_never_replaces_best_pt(tmp_path, monkeypatch):
     assert state["step"] == 80 and state["best_score"] == 5.0
     latest = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)
     assert latest["step"] == 240
+
+
+def test_the_default_criterion_cannot_be_gamed_by_circles_and_old_runs_keep_theirs(tmp_path):
+    # A DrQ seed's circles (25.5 lane metres, 3.8 net) became its best.pt under the old
+    # default, clean lane metres; the default is now the net metres, and the run saves it.
+    from driving import checkpoint
+
+    ws = Workspace(config(*TINY_STATE, "train.total_steps=120", "eval.final_episodes=0"),
+                   run_dir=tmp_path)
+    ws.train()
+    state = checkpoint.load(tmp_path / "checkpoints" / "latest.pt")
+    assert state["config"]["eval"]["criterion"] == "clean_net_lane_distance_m"
+    # A checkpoint saved with criterion null kept best.pt by the old default: resuming it
+    # under the new one would compare net metres with a clean-metres best score.
+    state["config"]["eval"]["criterion"] = None
+    torch.save(state, tmp_path / "checkpoints" / "latest.pt")
+    with pytest.raises(checkpoint.CheckpointError,
+                       match=r"eval\.criterion: 'clean_lane_distance_m' -> 'clean_net_lane_distance_m'"
+                             r"[\s\S]*pass that to continue it"):
+        Workspace(config(*TINY_STATE, "train.total_steps=240", "train.resume=true"),
+                  run_dir=tmp_path)
+    resumed = Workspace(config(*TINY_STATE, "train.total_steps=240", "train.resume=true",
+                               "eval.criterion=clean_lane_distance_m"), run_dir=tmp_path)
+    assert resumed.step == 120 and resumed.criterion == "clean_lane_distance_m"
+    resumed.close()
 
 
 def test_tiny_overlapped_training_run_in_spawned_workers(tmp_path):

@@ -94,13 +94,13 @@ class LaneMetrics:
     well on reward and zero here.
 
     lane_distance_m (metres along the lane the robot faces), clean_lane_distance_m (the same, 0
-    for an episode that terminated: the best-checkpoint criterion),
+    for an episode that terminated: the best-checkpoint criterion before 2026-12-18),
     net_lane_distance_m (|metres along the lane in the direction of travel the episode
     started in|: the lane pose follows the heading, so a robot driving circles gains
     lane_distance_m in both halves of each circle; here the halves cancel, while a U-turn
     and driving on the other way still counts), clean_net_lane_distance_m (the same, 0 for an
-    episode that terminated: a best-checkpoint criterion that a circling policy cannot game,
-    `eval.criterion=clean_net_lane_distance_m`), path_length_m,
+    episode that terminated: the best-checkpoint criterion, which a circling policy cannot
+    game), path_length_m,
     tiles_visited, laps (entries into the start tile after covering half the map's tiles
     and travelling round them, not out and back: LAP_MIN_TRAVEL), mean/median |lateral| and |heading error| while on the lane,
     off_lane_steps, collided, off_road, mean_abs_omega (rad/s),
@@ -110,7 +110,11 @@ class LaneMetrics:
     that all lap, it prefers the one nearest the lane centre; `eval.criterion` picks it).
     """
 
-    criterion = "clean_lane_distance_m"
+    criterion = "clean_net_lane_distance_m"
+    previous_criterion = "clean_lane_distance_m"
+    """The default before 2026-12-18, by which a run saved with `eval.criterion: null` kept its
+    best.pt (a circling policy scored there: one DrQ seed's circles at 15,000 steps, 25.5 lane
+    metres and 3.8 net, became its best.pt); a resume of such a run is told to name it."""
     KEYS = ("success", "lane_distance_m", "clean_lane_distance_m", "centred_lane_distance_m",
             "net_lane_distance_m", "clean_net_lane_distance_m", "path_length_m", "tiles_visited",
             "laps", "mean_abs_lateral_m",

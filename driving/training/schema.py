@@ -100,9 +100,11 @@ class EvalConfig:
     floor's 0.9 m/s is about one lap of large_loop, so a lap needs a longer evaluation)."""
     criterion: str | None = None
     """The evaluation summary key best.pt maximises; null: the env's own (lane following:
-    clean_lane_distance_m; centred_lane_distance_m also weighs each metre by how near the lane
-    centre it was driven, clean_net_lane_distance_m counts them in the start's direction of
-    travel only, so circles score nothing; navigation: reached_goal; other envs: episode_return)."""
+    clean_net_lane_distance_m, the lane metres of episodes that did not terminate counted in the
+    start's direction of travel, so circles score nothing (before 2026-12-18:
+    clean_lane_distance_m, which counts them); centred_lane_distance_m also weighs each metre by
+    how near the lane centre it was driven; navigation: reached_goal; other envs:
+    episode_return). The run's config saves the criterion it resolved to."""
     video: bool = True
     """An mp4 of the first episode of each evaluation, in videos/."""
     video_fps: int = 30

@@ -130,6 +130,8 @@ class Workspace:
         self.warmup_rng = np.random.default_rng([int(cfg.seed), 7])
         self.eval_metrics = metrics_for(self.eval_env)
         self.criterion = str(cfg.eval.get("criterion") or self.eval_metrics.criterion)
+        # saved as resolved: a later default must not change, on resume, what best.pt is kept by
+        self.config["eval"]["criterion"] = self.criterion
         self.eval_seed = int(cfg.eval.seed if cfg.eval.seed is not None else cfg.seed + EVAL_SEED_OFFSET)
         self._eval_starts = None  # drawn once: every evaluation meets the same starts
 
@@ -358,12 +360,20 @@ class Workspace:
         # as much as the weights do; what may change is checkpoint.RESUMABLE_KEYS, and a
         # setting added since the checkpoint was written may be absent from it if this run
         # leaves it at its default.
+        saved_eval = state["config"].setdefault("eval", {})
+        if saved_eval.get("criterion") is None:  # saved before the criterion was: the default then
+            saved_eval["criterion"] = getattr(self.eval_metrics, "previous_criterion",
+                                              self.eval_metrics.criterion)
         mismatch = checkpoint.config_mismatch(state["config"], self.config, keys=None,
                                               defaults=schema.defaults())
         if mismatch:
+            hint = ""
+            if any(m.startswith("eval.criterion:") for m in mismatch):
+                hint = (f"\n(its best.pt was kept by eval.criterion={saved_eval['criterion']}: pass "
+                        "that to continue it)")
             raise checkpoint.CheckpointError(
                 f"checkpoint {path} was trained with another config; differences "
-                f"(saved -> this run):\n  " + "\n  ".join(mismatch))
+                f"(saved -> this run):\n  " + "\n  ".join(mismatch) + hint)
         with checkpoint.naming(path):
             self.agent.load_state_dict(state["agent"])
             self.step, self.episode = int(state["step"]), int(state["episode"])
