@@ -386,6 +386,23 @@ def test_wandb_offline_run_carries_the_evaluation_video(tmp_path, monkeypatch):
     assert frames["n"] >= 1 and media, "the offline wandb run holds the evaluation video"
 
 
+def test_each_job_in_one_process_runs_wandb_in_its_own_mode(tmp_path, monkeypatch):
+    # wandb keeps the settings of its first run in a process: a multirun's later job (or a
+    # later test) ran in the first one's mode (disabled where it asked for offline) until the
+    # Logger passed the mode on as well as setting WANDB_MODE.
+    pytest.importorskip("wandb")
+    monkeypatch.setenv("WANDB_SILENT", "true")
+    tiny = ("env=pendulum", "logger=offline", "train.total_steps=40", "train.start_steps=20",
+            "algo.batch_size=8", "algo.vector_hidden=[8,8]", "eval.every=1000", "eval.episodes=1",
+            "eval.final_episodes=0", "eval.video=false", "checkpoint.every=1000")
+    for k, mode in enumerate(("disabled", "offline", "disabled")):
+        monkeypatch.setenv("WANDB_MODE", mode)
+        run_dir = tmp_path / f"{k}_{mode}"
+        Workspace(config(*tiny), run_dir=run_dir).train()
+        written = list((run_dir / "wandb").glob("offline-run-*"))
+        assert bool(written) == (mode == "offline"), (mode, written)
+
+
 def test_tensorboard_logger_writes_the_same_scalars(tmp_path):
     pytest.importorskip("tensorboard")
     cfg = config("env=pendulum", "logger=tensorboard", "train.total_steps=60", "train.start_steps=30",

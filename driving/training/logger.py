@@ -128,7 +128,11 @@ class Logger:
                 write_text(path, text)
 
     def _init_wandb(self, cfg: Any, config: dict[str, Any] | None, resume: bool):
-        set_for_job("WANDB_MODE", str(cfg.get("mode", "offline")))
+        # The environment variable first (wandb.init's mode alone still makes a DNS lookup),
+        # then the same mode passed on: wandb keeps the settings of its first run in a process,
+        # so a later job (a Hydra multirun in one process) would otherwise run in the first
+        # job's mode, e.g. disabled where this one asks for offline.
+        mode = set_for_job("WANDB_MODE", str(cfg.get("mode", "offline")))
         import wandb
 
         id_file = self.run_dir / "wandb_id.txt"
@@ -137,7 +141,7 @@ class Logger:
             project=cfg.get("project", "duckdrive"), entity=cfg.get("entity"),
             group=cfg.get("group"), tags=list(cfg.get("tags") or []),
             name=cfg.get("name") or self.run_dir.name, dir=str(self.run_dir), config=config,
-            id=run_id, resume="allow" if run_id else None,
+            id=run_id, resume="allow" if run_id else None, mode=mode,
         )
         if run.id:
             write_text(id_file, run.id)
