@@ -1,10 +1,10 @@
 # python scripts/results_report.py --config-name results_avx2 runs_root=RUNS
-# The main report's state and encoded rows (docs/results/learning) retrained on another kind
+# The main report's state, encoded and DrQ raw-CNN rows (docs/results/learning) retrained on another kind
 # of CPU, from scratch (new frames, a new autoencoder), and archived beside the report
 # (docs/results/avx2/data), so that it regenerates without the run folders.
 runs_root: ???
 out: docs/results/avx2
-title: "The recipe on another CPU: the state and encoded rows retrained on an AVX2 machine"
+title: "The recipe on another CPU: the state, encoded and raw-CNN rows retrained on an AVX2 machine"
 notes: |
   The main report (docs/results/learning) ran on an Intel CPU with AVX-512 and AMX-BF16. This
   one ran on an AMD EPYC with AVX2 only (2 shared cores, no GPU, torch 2.13.0+cpu, no native
@@ -47,6 +47,22 @@ notes: |
   # later, from the same frozen tree: the recipe without the speed floor (the agent picks its speed)
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt env.kwargs.wheel_low=0.0 \
       env.kwargs.wheel_high=1.0 seed=$s                                                   # encoded_free_s$s
+  # later, from a frozen tree at 7e2dad2: the raw CNN (DrQ recipe) with the lane reward, seeds 0-2, two runs at a time
+  # (35,000 steps, the recipe's budget, under way); the row "first 20,000 steps" is each run as it stood at its
+  # 20,000-step checkpoint (the issue's 3-hour budget), copied aside while the run went on:
+  python scripts/train.py +recipe=pixels_drq seed=$s                                      # pixels_drq_s$s
+  python - RUNS/pixels_drq_s$s RUNS/pixels_drq20k_s$s 20000 <<'EOF'
+  import json, shutil, sys; from pathlib import Path
+  src, dst, step = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3])
+  (dst / "checkpoints").mkdir(parents=True); shutil.copytree(src / ".hydra", dst / ".hydra")
+  for name in ("best.pt", "latest.pt"):  # latest.pt: the step-20,000 checkpoint (copied before step 25,000)
+      shutil.copy2(src / "checkpoints" / name, dst / "checkpoints" / name)
+  for name in ("train.jsonl", "eval.jsonl"):
+      (dst / name).write_text("".join(l for l in open(src / name) if json.loads(l)["step"] <= step))
+  log = open(src / "train.log").read().splitlines(True)  # up to the checkpoint at `step`
+  end = next(i for i, l in enumerate(log) if f"checkpoint at step {step}:" in l)
+  (dst / "train.log").write_text("".join(log[:end + 1]))
+  EOF
   python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
   ```
 
@@ -84,6 +100,8 @@ rows:
   "Encoded TD3 (recipe, pre-tanh penalty 1.0), lane reward": [encoded_pp1_s0, encoded_pp1_s1, encoded_pp1_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 3.0), tile penalty": [encoded_tile_pp3_s0, encoded_tile_pp3_s1, encoded_tile_pp3_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 0.3), tile penalty": [encoded_tile_pp03_s0, encoded_tile_pp03_s1, encoded_tile_pp03_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), lane reward, first 20,000 steps": [pixels_drq20k_s0, pixels_drq20k_s1,
+                                                                                       pixels_drq20k_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0), tile penalty": [pixels_drq_tile_pp1_s0, pixels_drq_tile_pp1_s1]
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1]), lane reward": [encoded_free_s0, encoded_free_s1, encoded_free_s2]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
@@ -119,6 +137,26 @@ conclusions: |
     settings' rows land anywhere from spinning to lapping. So three seeds of the paper's
     settings say little about them on their own, and the recipe's verdict does not depend on
     the machine.
+
+  **The raw CNN laps here too, within the 3-hour budget: 3 of 3 seeds (DrQ recipe, lane
+  reward, each run as it stood at 20,000 steps).** Laps in 100 / 100 / 100 % of the 20
+  episodes, 25.0 / 28.1 / 28.0 net lane metres, mean |lateral| 3.0 / 4.1 / 5.8 cm, mean |omega| 0.98 / 0.57 / 0.55 rad/s, no episode
+  terminated; best.pt from 20,000 / 20,000 / 15,000 steps. Wall time to 20,000 steps: seeds 0
+  and 1 about 140 minutes each, two at a time (their logs' 159 and 160 minutes hold 18.4
+  minutes in which both were paused with SIGSTOP while CI ran on a clean clone); seed 2 112
+  minutes, beside a frame-stack run for 45 of them (and the test suite twice), alone (that
+  run paused) for the rest. In
+  the training-time evaluations (5 episodes each, every 5,000 steps) seed 0 left the road at
+  5,000 and 10,000 steps and drove circles at 15,000 (25.5 lane metres, 3.8 net), which these
+  runs' best-checkpoint criterion (clean lane metres, the default then) kept as its best.pt
+  until 20,000; seed 1 first lapped at 15,000, seed 2 at 10,000. The main report's DrQ row
+  (Intel, 35,000 steps): 100 / 100 / 100 %, 28.2 net, 3.5 cm, 0.56 rad/s. The issue's pixel
+  target (laps in >= 80 % of 20 seeded episodes within 3 h wall) holds in 3 of 3 seeds here;
+  the runs go on to the recipe's 35,000 steps. Seeds 1 and 2 count as turned back in the 8
+  clockwise starts of the 20 (40 %), as the main report's DrQ seeds; seed 0 in all 20: its
+  lane metres exceed its net lane metres by 0.5-4.4 m in every episode (27.4 against 25.0 on
+  average), and in three episodes probed step by step it reached |omega| 5.9 rad/s (not
+  examined further).
 
   **A pre-tanh penalty (`algo.preact_penalty=1.0`) on the paper's settings: not a lever to
   keep.** It does what it is for: the share of action components past |0.99| over training
