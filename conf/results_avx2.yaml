@@ -51,7 +51,7 @@ notes: |
   # (35,000 steps, the recipe's budget, under way); the row "first 20,000 steps" is each run as it stood at its
   # 20,000-step checkpoint (the issue's 3-hour budget), copied aside while the run went on:
   python scripts/train.py +recipe=pixels_drq seed=$s                                      # pixels_drq_s$s
-  python - RUNS/pixels_drq_s$s RUNS/pixels_drq20k_s$s 20000 <<'EOF'
+  python - RUNS/pixels_drq_s$s RUNS/pixels_drq20k_s$s 20000 <<'EOF'                     # pixels_drq20k_s$s
   import json, shutil, sys; from pathlib import Path
   src, dst, step = Path(sys.argv[1]), Path(sys.argv[2]), int(sys.argv[3])
   (dst / "checkpoints").mkdir(parents=True); shutil.copytree(src / ".hydra", dst / ".hydra")
