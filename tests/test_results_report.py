@@ -15,8 +15,10 @@ from driving.analysis.results import (
     _expert_env,
     ablation_table,
     first_step,
+    gif_slugs,
     grid_table,
     interval,
+    median_gif,
     table,
     turned_back,
     write_report,
@@ -137,6 +139,31 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     (kept / "report_eval_own.json").write_text("[1, 2")
     with pytest.raises(ValueError, match=r"tiny_s0/report_eval_own\.json: not readable JSON"):
         write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
+
+
+def test_gif_names_come_from_each_rows_name_alone():
+    long = "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), lane reward"
+    names = [long, long + ", first 20,000 steps", "State TD3 (recipe, control)"]
+    slugs = gif_slugs(names)
+    assert slugs == gif_slugs(names[::-1])  # order does not hand one row's GIF to another
+    assert len(set(slugs.values())) == 3 and all(len(s) <= 60 for s in slugs.values())
+    assert slugs["State TD3 (recipe, control)"] == "state_td3__recipe__control"
+    assert gif_slugs([long]) == {long: "raw_cnn_td3__recipe__drq_shifts__3_step_returns___lane_rewar"}  # as before
+
+
+def test_a_gif_drawn_from_another_run_is_not_shown_for_an_archived_median(tmp_path, caplog):
+    runs = [tmp_path / "data" / f"r_s{s}" for s in range(3)]
+    for run in runs:
+        run.mkdir(parents=True)  # archived: no checkpoints/ folder
+    results = [{"summary": {"lane_distance_m": m}} for m in (1.0, 5.0, 3.0)]  # median: r_s2
+    gif = tmp_path / "row.gif"
+    gif.write_bytes(b"GIF89a")
+    assert median_gif(runs, results, gif, {}) == gif  # drawn before gifs.json: kept
+    (tmp_path / "gifs.json").write_text(json.dumps({"row.gif": {"run": "r_s2", "checkpoint": "best.pt"}}))
+    assert median_gif(runs, results, gif, {}) == gif
+    (tmp_path / "gifs.json").write_text(json.dumps({"row.gif": {"run": "r_s1", "checkpoint": "best.pt"}}))
+    assert median_gif(runs, results, gif, {}) is None  # the row's median seed is another now
+    assert "its GIF is r_s1's" in caplog.text
 
 
 def test_first_step_and_the_ablation_table_read_the_curve(tmp_path):

@@ -19,6 +19,7 @@ seed, and per-map generalisation tables.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import math
@@ -374,18 +375,58 @@ def curves(rows: dict[str, list[Path]], out_png: Path) -> None:
     plt.close(fig)
 
 
+GIF_SOURCES = "gifs.json"  # beside a report's GIFs: which run and checkpoint each was drawn from
+
+
+def gif_slugs(names: list[str], width: int = 60) -> dict[str, str]:
+    """File names (without .gif) for the rows' GIFs, each from its row's name alone: names
+    that agree in their first `width` characters all get a hash of the whole name, so adding,
+    removing or reordering rows never hands one row's GIF to another."""
+    base = {n: "".join(c if c.isalnum() else "_" for c in n.lower()).strip("_")[:width] for n in names}
+    counts: dict[str, int] = {}
+    for s in base.values():
+        counts[s] = counts.get(s, 0) + 1
+    return {n: s if counts[s] == 1 else f"{s[:width - 9]}_{hashlib.sha1(n.encode()).hexdigest()[:8]}"
+            for n, s in base.items()}
+
+
+def _gif_sources(out_gif: Path) -> dict:
+    path = out_gif.parent / GIF_SOURCES
+    if not path.exists():
+        return {}
+    try:
+        return json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as err:
+        log.warning("%s is not JSON (%s): its GIFs are drawn again", path, err)
+        return {}
+
+
+def _record_gif_source(out_gif: Path, run: Path, source: Path) -> None:
+    sources = _gif_sources(out_gif)
+    sources[out_gif.name] = {"run": run.name, "checkpoint": source.name}
+    write_text(out_gif.parent / GIF_SOURCES, json.dumps(dict(sorted(sources.items())), indent=1) + "\n")
+
+
 def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: dict) -> Path | None:
     """A GIF of the first evaluation episode of the row's median seed (by lane metres).
-    An archived median seed keeps the GIF already drawn (None where there is none)."""
+    An archived median seed keeps the GIF already drawn from it (None where there is none).
+    gifs.json beside the GIFs says which run and checkpoint each was drawn from; a GIF from
+    another run (the row's median seed changed) is drawn again, or, archived, not shown."""
     order = np.argsort([r["summary"]["lane_distance_m"] for r in results])
     run = runs[int(order[len(order) // 2])]
+    drawn = _gif_sources(out_gif).get(out_gif.name)  # None: drawn before gifs.json existed
+    same_run = drawn is None or drawn.get("run") == run.name
     if is_archived(run):
-        if out_gif.exists():
+        if out_gif.exists() and same_run:
             return out_gif
-        log.warning("%s: the median seed %s is only archived (no checkpoint): no GIF", out_gif, run.name)
+        why = "no checkpoint" if not out_gif.exists() else f"its GIF is {drawn.get('run')}'s"
+        log.warning("%s: the median seed %s is only archived (%s): no GIF", out_gif, run.name, why)
         return None
     source = resolve_checkpoint(run)
-    if out_gif.exists() and out_gif.stat().st_mtime > source.stat().st_mtime:
+    if (out_gif.exists() and same_run and (drawn is None or drawn.get("checkpoint") == source.name)
+            and out_gif.stat().st_mtime > source.stat().st_mtime):
+        if drawn is None:
+            _record_gif_source(out_gif, run, source)
         return out_gif  # drawn from this very checkpoint already
     policy = load_policy(source)
     env = policy.make_env("rgb_array", protocol["max_episode_steps"])
@@ -400,6 +441,7 @@ def median_gif(runs: list[Path], results: list[dict], out_gif: Path, protocol: d
         finally:
             video.close()
             env.close()
+    _record_gif_source(out_gif, run, source)
     return out_gif
 
 
@@ -463,13 +505,9 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
                                  archive)]
     if gifs:
         parts.append("## The median seed of each row")
-        slugs: set[str] = set()
+        slugs = gif_slugs(list(rows))
         for name, runs in rows.items():
-            slug = "".join(c if c.isalnum() else "_" for c in name.lower()).strip("_")[:60]
-            while slug in slugs:  # two long names that agree in their first 60 characters
-                slug += "_"
-            slugs.add(slug)
-            gif = median_gif(runs, results[name], out / f"{slug}.gif", protocol)
+            gif = median_gif(runs, results[name], out / f"{slugs[name]}.gif", protocol)
             if gif is not None:
                 parts.append(f"**{name}**\n\n![{name}]({gif.name})")
     parts.append(conclusions.strip())
