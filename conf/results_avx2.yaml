@@ -48,8 +48,9 @@ notes: |
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN/checkpoints/best.pt env.kwargs.wheel_low=0.0 \
       env.kwargs.wheel_high=1.0 seed=$s                                                   # encoded_free_s$s
   # later, from a frozen tree at 7e2dad2: the raw CNN (DrQ recipe) with the lane reward, seeds 0-2, two runs at a time
-  # (35,000 steps, the recipe's budget, under way); the row "first 20,000 steps" is each run as it stood at its
-  # 20,000-step checkpoint (the issue's 3-hour budget), copied aside while the run went on:
+  # (35,000 steps, the recipe's budget; each stopped and resumed with `train.resume=true` once or twice, replay
+  # included); the row "first 20,000 steps" is each run as it stood at its 20,000-step checkpoint (the issue's
+  # 3-hour budget), copied aside while the run went on:
   python scripts/train.py +recipe=pixels_drq seed=$s                                      # pixels_drq_s$s
   python - RUNS/pixels_drq_s$s RUNS/pixels_drq20k_s$s 20000 <<'EOF'                     # pixels_drq20k_s$s
   import json, shutil, sys; from pathlib import Path
@@ -100,6 +101,7 @@ rows:
   "Encoded TD3 (recipe, pre-tanh penalty 1.0), lane reward": [encoded_pp1_s0, encoded_pp1_s1, encoded_pp1_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 3.0), tile penalty": [encoded_tile_pp3_s0, encoded_tile_pp3_s1, encoded_tile_pp3_s2]
   "Encoded TD3 (recipe, pre-tanh penalty 0.3), tile penalty": [encoded_tile_pp03_s0, encoded_tile_pp03_s1, encoded_tile_pp03_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), lane reward": [pixels_drq_s0, pixels_drq_s1, pixels_drq_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns), lane reward, first 20,000 steps": [pixels_drq20k_s0, pixels_drq20k_s1,
                                                                                        pixels_drq20k_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0), tile penalty": [pixels_drq_tile_pp1_s0, pixels_drq_tile_pp1_s1]
@@ -152,11 +154,29 @@ conclusions: |
   until 20,000; seed 1 first lapped at 15,000, seed 2 at 10,000. The main report's DrQ row
   (Intel, 35,000 steps): 100 / 100 / 100 %, 28.2 net, 3.5 cm, 0.56 rad/s. The issue's pixel
   target (laps in >= 80 % of 20 seeded episodes within 3 h wall) holds in 3 of 3 seeds here;
-  the runs go on to the recipe's 35,000 steps. Seeds 1 and 2 count as turned back in the 8
+  the runs went on to the recipe's 35,000 steps (below). Seeds 1 and 2 count as turned back in the 8
   clockwise starts of the 20 (40 %), as the main report's DrQ seeds; seed 0 in all 20: its
   lane metres exceed its net lane metres by 0.5-4.4 m in every episode (27.4 against 25.0 on
   average), and in three episodes probed step by step it reached |omega| 5.9 rad/s (not
   examined further).
+
+  **At the recipe's 35,000 steps the three seeds drive alike.** Laps in 100 / 100 / 100 % of
+  the 20 episodes, 28.2 / 28.2 / 28.0 net lane metres (28.5 / 28.5 / 28.4 lane metres), mean
+  |lateral| 3.3 / 3.3 / 5.8 cm, mean |omega| 0.57 / 0.57 / 0.55 rad/s, no episode terminated;
+  best.pt from 35,000 / 35,000 / 15,000 steps (seed 2's training-time evaluations after 15,000
+  scored 28.48-28.52 clean lane metres, just under its 28.54 there, so best.pt stayed). The main report's DrQ row (Intel, the same 35,000 steps): 100 / 100 / 100 %, 28.2 net,
+  3.5 cm, 0.56 rad/s: the row carries over to this CPU to within a few millimetres of lateral
+  error once each seed's best.pt is a 35,000-step one. Seed 0's extra lane metres of the
+  20,000-step row are gone (28.5 lane against 28.2 net, like the other two); all three count as
+  turned back in the 8 clockwise starts (40 %), as on the other CPU. Seed 2's 35,000-step
+  latest.pt, evaluated the same way (`python scripts/evaluate.py run=RUNS/pixels_drq_s2
+  checkpoint=latest.pt`), centres better than its best.pt: 100 % of laps, 28.1 net lane metres,
+  3.4 cm, 0.56 rad/s. Wall minutes in the row count every resumed segment of a run's log: each
+  ran two at a time for most of its steps (seeds 0 and 1 over two sessions, each stopped and
+  resumed at 20,000 steps, their logs holding 18.4 minutes of SIGSTOP pauses; seed 2 resumed at
+  25,000, beside the frame-stack run and the test suite part of the time), 196-249 minutes
+  against 80-115 on the quieter Intel machine: past the 3-hour budget, which the 20,000-step
+  row meets.
 
   **A pre-tanh penalty (`algo.preact_penalty=1.0`) on the paper's settings: not a lever to
   keep.** It does what it is for: the share of action components past |0.99| over training
