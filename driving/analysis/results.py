@@ -24,6 +24,7 @@ import json
 import logging
 import math
 import tempfile
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -383,9 +384,7 @@ def gif_slugs(names: list[str], width: int = 60) -> dict[str, str]:
     that agree in their first `width` characters all get a hash of the whole name, so adding,
     removing or reordering rows never hands one row's GIF to another."""
     base = {n: "".join(c if c.isalnum() else "_" for c in n.lower()).strip("_")[:width] for n in names}
-    counts: dict[str, int] = {}
-    for s in base.values():
-        counts[s] = counts.get(s, 0) + 1
+    counts = Counter(base.values())
     return {n: s if counts[s] == 1 else f"{s[:width - 9]}_{hashlib.sha1(n.encode()).hexdigest()[:8]}"
             for n, s in base.items()}
 
@@ -395,10 +394,13 @@ def _gif_sources(out_gif: Path) -> dict:
     if not path.exists():
         return {}
     try:
-        return json.loads(path.read_text())
+        sources = json.loads(path.read_text())
     except (ValueError, UnicodeDecodeError) as err:
-        log.warning("%s is not JSON (%s): its GIFs are drawn again", path, err)
+        sources = err
+    if not isinstance(sources, dict):
+        log.warning("%s is not a JSON object (%s): its GIFs are drawn again", path, sources)
         return {}
+    return sources
 
 
 def _record_gif_source(out_gif: Path, run: Path, source: Path) -> None:
