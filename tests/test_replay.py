@@ -1,3 +1,5 @@
+import logging
+
 import numpy as np
 import pytest
 import torch
@@ -256,6 +258,16 @@ def test_frame_stack_memory_and_shapes():
         ReplayBuffer.bytes_per_slot((120, 160, 3), np.uint8, 2) + 4
     with pytest.raises(ValueError, match=r"HxWx\(c\*3\)"):
         ReplayBuffer((120, 160, 4), np.uint8, 2, capacity=4, frame_stack=3)
+
+
+def test_the_replay_log_names_what_a_slot_holds(caplog):
+    """A stack's slot holds one frame: the log says (120, 160, 3), not the observation's 9."""
+    with caplog.at_level(logging.INFO, logger="driving.training.replay"):
+        ReplayBuffer((12, 16, 9), np.uint8, 2, capacity=4, frame_stack=3)
+        ReplayBuffer((3,), np.float32, 2, capacity=4)
+    stacked, plain = (r.getMessage() for r in caplog.records)
+    assert stacked.startswith("replay: 4 slots of (12, 16, 3) uint8 (stacks of 3 rebuilt when sampled)")
+    assert plain.startswith("replay: 4 slots of (3,) float32 need")
 
 
 def test_a_fresh_buffer_round_trips_its_state():

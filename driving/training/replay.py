@@ -76,8 +76,10 @@ class ReplayBuffer:
         need = self.bytes_needed(self.obs_shape, self.obs_dtype, action_dim, self.capacity,
                                  self.frame_stack)
         free = available_memory()
-        log.info("replay: %d slots of %s %s need %.2f GB (%.2f GB available)",
-                 self.capacity, self.obs_shape, self.obs_dtype, need / 1e9, free / 1e9)
+        # a slot holds one frame: say so for stacks (the observation is k of them)
+        stacked = f" (stacks of {self.frame_stack} rebuilt when sampled)" if self.frame_stack > 1 else ""
+        log.info("replay: %d slots of %s %s%s need %.2f GB (%.2f GB available)",
+                 self.capacity, frame_shape, self.obs_dtype, stacked, need / 1e9, free / 1e9)
         if need > max_memory_fraction * free:
             raise MemoryError(
                 f"replay buffer of capacity {self.capacity} needs {need / 1e9:.2f} GB, but only "
