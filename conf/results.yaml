@@ -404,8 +404,10 @@ conclusions: |
   learner. That in-series run reproduced encoded_n3b15_s0, run two code versions earlier,
   bit for bit (the same return and lane metres at every evaluation).
 
-  **Not done, and why.** The frame-stack lever on pixels (`obs.frame_stack=3`; one seed
-  on the AVX2 machine has reached 10,000 steps and laps in 5 of 5 training-time episodes there (28.6 net lane metres; the same seed without the stack left the road after 2.2 m at 10,000), and goes on; its first try had ended before its first checkpoint; each DrQ pixel run is about 1.5 hours of a
+  **Not done, and why.** The frame-stack lever on pixels at this report's 35,000 steps
+  (`obs.frame_stack=3`: 3 seeds to 20,000 steps on a third CPU lapped in 85 / 0 / 0 % of the
+  20 episodes, where the recipe without it lapped in every seed by 20,000 on the AVX2 CPU:
+  docs/results/pixel_levers; each DrQ pixel run is about 1.5 hours of a
   core here, 3 seeds about 5) and LayerNorm on pixels (not trained; `algo.layer_norm` then
   acted on vector inputs only and was silently ignored for pixels, mended since); the
   expert warm-up, n-step and DrQ levers one at a time on pixels; the generalisation and

@@ -1,13 +1,13 @@
 # python scripts/results_report.py --config-name results_pixel_levers runs_root=RUNS
 # The levers tried on the DrQ raw-CNN recipe after docs/results/learning was written, each at
 # that report's protocol and pixel budget (35,000 steps, 3 seeds), so its rows compare with
-# the DrQ row there. RUNS: the folder holding the run folders named below; a run folder that is
+# the DrQ row there (the frame-stack row: 20,000 steps, on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
 # gone is read from the archive beside the report (docs/results/pixel_levers/data).
 runs_root: ???
 out: docs/results/pixel_levers
 title: "The DrQ raw-CNN recipe: levers after the main report"
 notes: |
-  Everything here ran on this machine: 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
+  Everything here but the frame-stack row (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
   thread per training, three trainings at a time (load average 3.0-3.4; about 90 minutes per run). RUNS stands for the folder
   the runs were written to. The baseline is the DrQ row of docs/results/learning
   (`+recipe=pixels_drq`: DrQ random shifts, 3-step returns, the lane reward with beta 3): laps
@@ -25,6 +25,9 @@ notes: |
       reward.progress_direction=start train.total_steps=35000 seed=$s                        # pixels_drq_b15dir_s$s
   python scripts/train.py +recipe=pixels_drq reward.alpha=0 reward.progress_weight=30 \
       reward.progress_direction=start train.total_steps=35000 seed=0                         # pixels_drq_b3dir_s0
+  # later, on another machine (below): the last three frames stacked in the channels, stopped after the
+  # 20,000-step checkpoint (its process killed once "checkpoint at step 20000:" was logged)
+  python scripts/train.py +recipe=pixels_drq obs.frame_stack=3 seed=$s                   # pixels_drq_fs3_s$s
   ```
 
   The directed-progress rows (`reward.progress_direction=start`: progress measured along the
@@ -35,6 +38,15 @@ notes: |
   and leave out the pause. The beta-3 directed row has one seed: its seed 1 drove the same
   dead-straight line off the road at its 5,000-step evaluation as seed 0 did at 5,000-15,000,
   and was stopped at about 6,000 steps to give its core to the expert warm-up run (conclusions).
+
+  The frame-stack row ran later on another machine, an AMD EPYC with AVX-512 and AVX512-BF16
+  (no AMX; 2 shared cores, no GPU), so `algo.bf16=auto` turned bf16 autocast on (there a CNN
+  forward and backward pass on a batch of 64 stacked frames took 0.35 s under bf16 against
+  1.13 s in fp32), from a frozen tree at 86470c5 (best.pt kept by clean net lane metres), its
+  three seeds at a time (load average about 3.1). It stopped at 20,000 steps, not 35,000, to
+  fit one session: it compares with the DrQ row's first 20,000 steps in docs/results/avx2
+  ("... lane reward, first 20,000 steps", the same recipe without the stack, on the AVX2 CPU),
+  not with the 35,000-step rows here.
 refresh_missing_metrics: false
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
@@ -45,12 +57,15 @@ rows:
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)": [pixels_drq_b15_s0, pixels_drq_b15_s1, pixels_drq_b15_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)": [pixels_drq_b15dir_s0, pixels_drq_b15dir_s1, pixels_drq_b15dir_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)": [pixels_drq_b3dir_s0]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3), first 20,000 steps": [pixels_drq_fs3_s0, pixels_drq_fs3_s1,
+                                                                                        pixels_drq_fs3_s2]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
   rows: ["Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)",
-         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)"]
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)",
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3), first 20,000 steps"]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
@@ -138,9 +153,31 @@ conclusions: |
   So no directed-progress setting here is a recipe: the DrQ recipe keeps the heading reward
   with beta 3 (laps in 20 of 20 in 3 of 3 seeds, turning around in its 8 clockwise starts).
   Left to try: the heading term back at a small weight beside the directed progress, or
-  something against the saturated corner (a penalty on the actor's pre-tanh output). Not run either: the frame-stack lever (`obs.frame_stack=3`; one seed
-  reached 30,000 steps without a lap two sessions ago, its run folder was lost with that
-  machine) and its other seeds.
+  something against the saturated corner (a penalty on the actor's pre-tanh output).
+
+  **A frame stack of 3: slower, not faster, in its first 20,000 steps.** One seed of three
+  laps (on another CPU, notes): seed 1 laps in 85 % of the 20 seeded episodes (best.pt at
+  15,000 steps: 25.3 lane metres, 22.8 net, |lateral| 6.7 cm, |omega| 0.97 rad/s, 3 of 20
+  episodes end in a collision); seeds 0 and 2 never lapped in a training-time evaluation, so
+  their best.pt is the first (5,000 steps) and leaves the road within 1.4 m. In the
+  training-time evaluations (5 episodes every 5,000 steps) seed 1 drove 3.9, 10.8, 27.4 and
+  23.1 lane metres at 5,000-20,000 steps (laps in 5 of 5 at 15,000, 4 of 5 at 20,000); seed 0
+  ended within about a metre at every one (off the road, once a collision); seed 2 drove the dead-straight line of the
+  directed rows (|omega| 0, its actor's outputs saturated in every sampled batch, 0.87 m off
+  the road) at 5,000, 10,000 and 15,000 steps and at 20,000 steps drove 8.0 m and hit an
+  object. Seeds 0 and 2's 20,000-step latest.pt under the report's protocol
+  (`python scripts/evaluate.py run=RUNS/pixels_drq_fs3_s$s checkpoint=latest.pt`): seed 0 laps in
+  7 of 20 episodes (10.1 lane metres, 9.9 net, 6.5 cm, 1.22 rad/s; 12 end off the road, 1 in a collision), seed 2 in
+  none (5.5 m, a collision ending every episode). The same recipe without the stack on the AVX2
+  CPU lapped in every training-time episode at 20,000 steps in 3 of 3 seeds (first at 20,000,
+  15,000 and 10,000 steps) and in 100 / 100 / 100 % of the 20 episodes (docs/results/avx2, "first
+  20,000 steps"). Two earlier single seeds agree that the stack is no sure speed-up: one on
+  the AVX2 CPU lapped in 5 of 5 training-time episodes at 10,000 steps, one on the Intel CPU
+  had no lap at 30,000 (both run folders lost with their machines). Three seeds are few and
+  these spread wide (one lapping at 15,000 steps, one stuck in the tanh's corner for 15,000),
+  but at this budget the stack did not help, and it costs a little more per update (the
+  first convolution reads 9 channels: 0.35 s against 0.31 s for the CNN's forward and
+  backward pass on 64 frames under bf16 here): the DrQ recipe keeps one frame.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
