@@ -14,13 +14,17 @@ from driving.training.workspace import Workspace
 os.environ["WANDB_MODE"] = "disabled"
 ROOT = Path(__file__).resolve().parents[1]
 RECORDING = json.loads((ROOT / "tests" / "data" / "lane_run_10c6f28.json").read_text())
-# The recording was made on an AVX-512 CPU. Another vector unit (AVX2: an AMD EPYC here) sums
-# the networks' dot products in another order; the float noise that leaves, amplified by Adam's
-# first steps (g / sqrt(v) of tiny gradients), moved the learned numbers of this 98-step run by
-# up to 18 % there (actor_loss 4.00 against 3.40), while every step before the first update
-# matched to the bit. So: everything exact on the recording's kind of CPU; elsewhere the steps,
-# episode lengths and the pre-update episodes exact, the learned numbers within 25 %.
-SAME_CPU = torch.backends.cpu.get_cpu_capability() == "AVX512"
+# The recording was made on an Intel CPU with AVX-512 and AMX. Another CPU (AVX2: an AMD EPYC
+# here) sums the networks' dot products in another order; the float noise that leaves, amplified
+# by Adam's first steps (g / sqrt(v) of tiny gradients), moved the learned numbers of this 98-step
+# run by up to 18 % there (actor_loss 4.00 against 3.40), while every step before the first update
+# matched to the bit. AVX-512 alone does not make it the same CPU: on an AMD EPYC with AVX-512
+# and AVX512-BF16 but no AMX the learned numbers moved by up to 8 % (actor_loss; the evaluation's
+# return 2.9 %). So: everything exact on the recording's kind of CPU (AVX-512 with AMX);
+# elsewhere the steps, episode lengths and the pre-update episodes exact, the learned numbers
+# within 25 %.
+SAME_CPU = (torch.backends.cpu.get_cpu_capability() == "AVX512"
+            and bool(getattr(torch.cpu, "_is_amx_tile_supported", lambda: False)()))
 LEARNED_REL = 1e-6 if SAME_CPU else 0.25
 
 
@@ -50,7 +54,10 @@ def test_one_env_lane_run_matches_the_run_recorded_before_the_redesign(tmp_path)
     (evaluation,) = read(tmp_path / "eval.jsonl")
     (old_eval,) = RECORDING["eval"]
     assert evaluation["step"] == old_eval["step"]
-    eval_rel = 1e-4 if SAME_CPU else 0.05  # AVX2 here: -15.42 against -15.25
+    eval_rel = 1e-4 if SAME_CPU else 0.05  # AVX2: -15.42 against -15.25; AVX-512 without AMX: 2.9 %
     assert evaluation["episode_return"] == pytest.approx(old_eval["episode_reward"], rel=eval_rel)
+    # The metres before leaving the road move more (AVX-512 without AMX: 0.30 against 0.36 m,
+    # about two steps fewer), so elsewhere they get the learned numbers' 25 %.
+    lane_rel = eval_rel if SAME_CPU else LEARNED_REL
     assert evaluation["lane_distance_m"] == pytest.approx(old_eval["lane_distance_m/mean"],
-                                                          rel=eval_rel)
+                                                          rel=lane_rel)
