@@ -31,7 +31,8 @@ def native_bf16(device: torch.device | str) -> bool:
     """Whether `device` runs bf16 matmuls and convolutions in hardware: a CUDA GPU that
     supports bf16, or a CPU with AMX or AVX512-BF16. Elsewhere bf16 is emulated: on an AVX2
     CPU (an AMD EPYC here) a pixel TD3 update ran 0.11 per second under bf16 autocast against
-    0.87 in fp32 (docs/benchmarks/agent_avx2.json)."""
+    0.87 in fp32 (docs/benchmarks/agent_avx2.json); on an AMD EPYC with AVX512-BF16 and no
+    AMX, 7.8 against 2.9 (docs/benchmarks/agent_avx512bf16.json)."""
     device = torch.device(device)
     if device.type == "cuda":
         return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
