@@ -408,8 +408,9 @@ conclusions: |
   (`obs.frame_stack=3`: 3 seeds to 20,000 steps on a third CPU lapped in 85 / 0 / 0 % of the
   20 episodes, where the recipe without it lapped in every seed by 20,000 on the AVX2 CPU:
   docs/results/pixel_levers; each DrQ pixel run is about 1.5 hours of a
-  core here, 3 seeds about 5) and LayerNorm on pixels (not trained; `algo.layer_norm` then
-  acted on vector inputs only and was silently ignored for pixels, mended since); the
+  core here, 3 seeds about 5) and LayerNorm on pixels at the full budget (`algo.layer_norm`
+  then acted on vector inputs only and was silently ignored for pixels, mended since; a first
+  look since, two seeds to 10,000 steps: one laps in 19 of 20 episodes, pixel_levers); the
   expert warm-up, n-step and DrQ levers one at a time on pixels; the generalisation and
   appearance tables' net lane metres (their evaluations predate the metric). These
   runs kept best.pt by clean lane metres (the default when they ran), which counts a circle's

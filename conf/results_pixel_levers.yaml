@@ -28,6 +28,9 @@ notes: |
   # later, on another machine (below): the last three frames stacked in the channels, stopped after the
   # 20,000-step checkpoint (its process killed once "checkpoint at step 20000:" was logged)
   python scripts/train.py +recipe=pixels_drq obs.frame_stack=3 seed=$s                   # pixels_drq_fs3_s$s
+  # a first look, not a row (conclusions): LayerNorm + tanh on the CNN's flat features, seeds 0 and 1,
+  # stopped the same way after the 10,000-step checkpoint
+  python scripts/train.py +recipe=pixels_drq algo.layer_norm=true seed=$s                # pixels_drq_ln_s$s
   ```
 
   The directed-progress rows (`reward.progress_direction=start`: progress measured along the
@@ -178,6 +181,20 @@ conclusions: |
   but at this budget the stack did not help, and it costs a little more per update (the
   first convolution reads 9 channels: 0.35 s against 0.31 s for the CNN's forward and
   backward pass on 64 frames under bf16 here): the DrQ recipe keeps one frame.
+
+  **LayerNorm on the CNN's features: a first look, promising.** Not a row: two seeds of
+  `algo.layer_norm=true` (LayerNorm + tanh on the flat features before the heads, DrQ-v2's
+  trunk without its projection; `# pixels_drq_ln_s$s` in the notes), on the frame-stack row's
+  machine and frozen tree, the two at a time, stopped after 10,000 steps (about 21 minutes
+  each) to fit the session. Seed 0 lapped in 5 of 5 training-time episodes at 10,000 steps
+  (28.2 lane metres, 5.8 cm, 0.55 rad/s; at 5,000 it left the road after 3.1 m); its best.pt
+  (10,000 steps) under the report's protocol (`python scripts/evaluate.py
+  run=RUNS/pixels_drq_ln_s0`) laps in 19 of 20 episodes (26.8 lane metres, 26.3 net, 6.1 cm,
+  0.61 rad/s, one episode off the road). Seed 1 drove the dead-straight line at 5,000 steps
+  (0.87 m, |omega| 0) and 3.7 m at 10,000 (off the road or a collision). The recipe without it
+  on the AVX2 CPU lapped at 10,000 steps in one seed of three (the others at 15,000 and
+  20,000). Two seeds and 10,000 steps say nothing yet about the row; it is the next pixel
+  run to make at the full budget.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
