@@ -408,11 +408,12 @@ conclusions: |
   (`obs.frame_stack=3`: 3 seeds to 20,000 steps on a third CPU lapped in 85 / 0 / 0 % of the
   20 episodes, where the recipe without it lapped in every seed by 20,000 on the AVX2 CPU:
   docs/results/pixel_levers; each DrQ pixel run is about 1.5 hours of a
-  core here, 3 seeds about 5) and LayerNorm on pixels at the full budget (`algo.layer_norm`
-  then acted on vector inputs only and was silently ignored for pixels, mended since; a first
-  look since, two seeds to 10,000 steps: one laps in 19 of 20 episodes, pixel_levers); the
-  expert warm-up, n-step and DrQ levers one at a time on pixels; the generalisation and
-  appearance tables' net lane metres (their evaluations predate the metric). These
+  core here, 3 seeds about 5); the expert warm-up, n-step and DrQ levers one at a time on
+  pixels; the generalisation and appearance tables' net lane metres (their evaluations predate
+  the metric). LayerNorm on pixels is not in this report's runs (`algo.layer_norm` then acted
+  on vector inputs only and was silently ignored for pixels, mended since); run since at the
+  full 35,000 steps on the third CPU, it laps in 20 of 20 episodes in 3 of 3 seeds as the
+  recipe does, no sooner, and turns back as often (docs/results/pixel_levers). These
   runs kept best.pt by clean lane metres (the default when they ran), which counts a circle's
   lane metres; for the agents that lap the two differ by at most the metres before a U-turn
   (0.4 of 28.6 m for the DrQ agents). New runs keep it by clean net lane metres, which circles

@@ -1,13 +1,13 @@
 # python scripts/results_report.py --config-name results_pixel_levers runs_root=RUNS
 # The levers tried on the DrQ raw-CNN recipe after docs/results/learning was written, each at
 # that report's protocol and pixel budget (35,000 steps, 3 seeds), so its rows compare with
-# the DrQ row there (the frame-stack row: 20,000 steps, on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
+# the DrQ row there (the frame-stack and LayerNorm rows: on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
 # gone is read from the archive beside the report (docs/results/pixel_levers/data).
 runs_root: ???
 out: docs/results/pixel_levers
 title: "The DrQ raw-CNN recipe: levers after the main report"
 notes: |
-  Everything here but the frame-stack row (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
+  Everything here but the frame-stack and LayerNorm rows (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
   thread per training, three trainings at a time (load average 3.0-3.4; about 90 minutes per run). RUNS stands for the folder
   the runs were written to. The baseline is the DrQ row of docs/results/learning
   (`+recipe=pixels_drq`: DrQ random shifts, 3-step returns, the lane reward with beta 3): laps
@@ -28,8 +28,8 @@ notes: |
   # later, on another machine (below): the last three frames stacked in the channels, stopped after the
   # 20,000-step checkpoint (its process killed once "checkpoint at step 20000:" was logged)
   python scripts/train.py +recipe=pixels_drq obs.frame_stack=3 seed=$s                   # pixels_drq_fs3_s$s
-  # a first look, not a row (conclusions): LayerNorm + tanh on the CNN's flat features, seeds 0 and 1,
-  # stopped the same way after the 10,000-step checkpoint
+  # LayerNorm + tanh on the CNN's flat features, the full 35,000 steps (seeds 0 and 1 in two
+  # sittings: stopped after the 10,000-step checkpoint, then continued with train.resume=true)
   python scripts/train.py +recipe=pixels_drq algo.layer_norm=true seed=$s                # pixels_drq_ln_s$s
   ```
 
@@ -50,6 +50,12 @@ notes: |
   fit one session: it compares with the DrQ row's first 20,000 steps in docs/results/avx2
   ("... lane reward, first 20,000 steps", the same recipe without the stack, on the AVX2 CPU),
   not with the 35,000-step rows here.
+
+  The LayerNorm row ran on the frame-stack row's machine and frozen tree, at the full 35,000
+  steps. Seeds 0 and 1 ran two at a time to their 10,000-step checkpoints (about 21 minutes
+  each), were stopped there at a session's end, and were continued to 35,000 with
+  `train.resume=true` (replay saved) beside seed 2, started from nothing: the three at a time
+  (load average about 3.1). Their wall minutes add up the two sittings.
 refresh_missing_metrics: false
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
@@ -62,13 +68,16 @@ rows:
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)": [pixels_drq_b3dir_s0]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3), first 20,000 steps": [pixels_drq_fs3_s0, pixels_drq_fs3_s1,
                                                                                         pixels_drq_fs3_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)": [pixels_drq_ln_s0, pixels_drq_ln_s1,
+                                                                                             pixels_drq_ln_s2]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
   rows: ["Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)",
-         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3), first 20,000 steps"]
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3), first 20,000 steps",
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)"]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
@@ -182,19 +191,23 @@ conclusions: |
   first convolution reads 9 channels: 0.35 s against 0.31 s for the CNN's forward and
   backward pass on 64 frames under bf16 here): the DrQ recipe keeps one frame.
 
-  **LayerNorm on the CNN's features: a first look, promising.** Not a row: two seeds of
-  `algo.layer_norm=true` (LayerNorm + tanh on the flat features before the heads, DrQ-v2's
-  trunk without its projection; `# pixels_drq_ln_s$s` in the notes), on the frame-stack row's
-  machine and frozen tree, the two at a time, stopped after 10,000 steps (about 21 minutes
-  each) to fit the session. Seed 0 lapped in 5 of 5 training-time episodes at 10,000 steps
-  (28.2 lane metres, 5.8 cm, 0.55 rad/s; at 5,000 it left the road after 3.1 m); its best.pt
-  (10,000 steps) under the report's protocol (`python scripts/evaluate.py
-  run=RUNS/pixels_drq_ln_s0`) laps in 19 of 20 episodes (26.8 lane metres, 26.3 net, 6.1 cm,
-  0.61 rad/s, one episode off the road). Seed 1 drove the dead-straight line at 5,000 steps
-  (0.87 m, |omega| 0) and 3.7 m at 10,000 (off the road or a collision). The recipe without it
-  on the AVX2 CPU lapped at 10,000 steps in one seed of three (the others at 15,000 and
-  20,000). Two seeds and 10,000 steps say nothing yet about the row; it is the next pixel
-  run to make at the full budget.
+  **LayerNorm + tanh on the CNN's features: as good as the recipe, not better.** All three
+  seeds lap in 20 of 20 seeded episodes at the full 35,000 steps (best.pt at 20,000, 35,000
+  and 35,000 steps; on another CPU, notes): 28.5 lane metres, 28.1 net, |lateral| 3.4 cm,
+  |omega| 0.56 rad/s, no episode ending early. The DrQ recipe without it (docs/results/learning,
+  Intel CPU): 100 / 100 / 100 %, 28.6 lane metres, 28.2 net, 3.5 cm, 0.56 rad/s. It does not
+  take the U-turns out either: turned back in 42 % of the episodes (the recipe: 40 %, its 8
+  clockwise starts). Nor does it learn faster in these three seeds: the first training-time
+  evaluation lapping 5 of 5 came at 10,000, 20,000 and 15,000 steps (the recipe on the AVX2 CPU:
+  20,000, 15,000 and 10,000). On the way, seed 1 drove the dead-straight line of the directed
+  rows at 5,000 steps (|omega| 0, 0.87 m off the road) and circled at 15,000 (23.5 lane metres,
+  3.4 net, |omega| 1.98 rad/s), seed 2 hit the same object about 8.5 m into every evaluation
+  episode at 5,000 and 10,000 steps; from 20,000 steps on every evaluation of every seed lapped
+  5 of 5. On other maps it carries over as the recipe does: laps on loop in every episode of
+  every seed, circles on zigzag (0 %, 4.4 net metres), on town 80 / 80 / 60 % (the recipe: 80 /
+  80 / 80 %), with 2 of 15 town episodes ending in a collision. The two-seed first look at
+  10,000 steps (seed 0 lapping in 19 of 20 there) was the best seed, not the row. So the DrQ
+  recipe stays as it is: `algo.layer_norm=true` is a safe option for pixels, not a lever.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
