@@ -207,7 +207,8 @@ conclusions: |
   every seed, circles on zigzag (0 %, 4.4 net metres), on town 80 / 80 / 60 % (the recipe: 80 /
   80 / 80 %), with 2 of 15 town episodes ending in a collision. The two-seed first look at
   10,000 steps (seed 0 lapping in 19 of 20 there) was the best seed, not the row. So the DrQ
-  recipe stays as it is: `algo.layer_norm=true` is a safe option for pixels, not a lever.
+  recipe stays as it is: `algo.layer_norm=true` stays an option for pixels (no harm in these
+  three seeds), not a lever.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
