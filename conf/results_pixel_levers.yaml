@@ -25,8 +25,9 @@ notes: |
       reward.progress_direction=start train.total_steps=35000 seed=$s                        # pixels_drq_b15dir_s$s
   python scripts/train.py +recipe=pixels_drq reward.alpha=0 reward.progress_weight=30 \
       reward.progress_direction=start train.total_steps=35000 seed=0                         # pixels_drq_b3dir_s0
-  # later, on another machine (below): the last three frames stacked in the channels, stopped after the
-  # 20,000-step checkpoint (its process killed once "checkpoint at step 20000:" was logged)
+  # later, on another machine (below): the last three frames stacked in the channels, in two sittings:
+  # stopped after the 20,000-step checkpoint (its process killed once "checkpoint at step 20000:" was
+  # logged), then continued to the full 35,000 with train.resume=true
   python scripts/train.py +recipe=pixels_drq obs.frame_stack=3 seed=$s                   # pixels_drq_fs3_s$s
   # LayerNorm + tanh on the CNN's flat features, the full 35,000 steps (seeds 0 and 1 in two
   # sittings: stopped after the 10,000-step checkpoint, then continued with train.resume=true)
@@ -46,10 +47,11 @@ notes: |
   (no AMX; 2 shared cores, no GPU), so `algo.bf16=auto` turned bf16 autocast on (there a CNN
   forward and backward pass on a batch of 64 stacked frames took 0.35 s under bf16 against
   1.13 s in fp32), from a frozen tree at 86470c5 (best.pt kept by clean net lane metres), its
-  three seeds at a time (load average about 3.1). It stopped at 20,000 steps, not 35,000, to
-  fit one session: it compares with the DrQ row's first 20,000 steps in docs/results/avx2
-  ("... lane reward, first 20,000 steps", the same recipe without the stack, on the AVX2 CPU),
-  not with the 35,000-step rows here.
+  three seeds at a time (load average about 3.1) to their 20,000-step checkpoints, where a
+  session ended. Two sessions later the three were continued to 35,000 steps with
+  `train.resume=true` (replay saved) on the same machine, beside three other trainings (the
+  pre-tanh penalty's, started at nice 10 to leave the cores to these; load average about 6).
+  Their wall minutes add up the two sittings (about 95 and 60 minutes).
 
   The LayerNorm row ran on the frame-stack row's machine and frozen tree, at the full 35,000
   steps. Seeds 0 and 1 ran two at a time to their 10,000-step checkpoints (about 21 minutes
@@ -66,8 +68,7 @@ rows:
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)": [pixels_drq_b15_s0, pixels_drq_b15_s1, pixels_drq_b15_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)": [pixels_drq_b15dir_s0, pixels_drq_b15dir_s1, pixels_drq_b15dir_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)": [pixels_drq_b3dir_s0]
-  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3), first 20,000 steps": [pixels_drq_fs3_s0, pixels_drq_fs3_s1,
-                                                                                        pixels_drq_fs3_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3)": [pixels_drq_fs3_s0, pixels_drq_fs3_s1, pixels_drq_fs3_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)": [pixels_drq_ln_s0, pixels_drq_ln_s1,
                                                                                              pixels_drq_ln_s2]
 generalisation:
@@ -76,7 +77,7 @@ generalisation:
   rows: ["Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)",
-         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3), first 20,000 steps",
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)"]
 gifs: true
 conclusions: |
@@ -167,29 +168,31 @@ conclusions: |
   Left to try: the heading term back at a small weight beside the directed progress, or
   something against the saturated corner (a penalty on the actor's pre-tanh output).
 
-  **A frame stack of 3: slower, not faster, in its first 20,000 steps.** One seed of three
-  laps (on another CPU, notes): seed 1 laps in 85 % of the 20 seeded episodes (best.pt at
-  15,000 steps: 25.3 lane metres, 22.8 net, |lateral| 6.7 cm, |omega| 0.97 rad/s, 3 of 20
-  episodes end in a collision); seeds 0 and 2 never lapped in a training-time evaluation, so
-  their best.pt is the first (5,000 steps) and leaves the road within 1.4 m. In the
-  training-time evaluations (5 episodes every 5,000 steps) seed 1 drove 3.9, 10.8, 27.4 and
-  23.1 lane metres at 5,000-20,000 steps (laps in 5 of 5 at 15,000, 4 of 5 at 20,000); seed 0
-  ended within about a metre at every one (off the road, once a collision); seed 2 drove the dead-straight line of the
-  directed rows (|omega| 0, its actor's outputs saturated in every sampled batch, 0.87 m off
-  the road) at 5,000, 10,000 and 15,000 steps and at 20,000 steps drove 8.0 m and hit an
-  object. Seeds 0 and 2's 20,000-step latest.pt under the report's protocol
-  (`python scripts/evaluate.py run=RUNS/pixels_drq_fs3_s$s checkpoint=latest.pt`): seed 0 laps in
-  7 of 20 episodes (10.1 lane metres, 9.9 net, 6.5 cm, 1.22 rad/s; 12 end off the road, 1 in a collision), seed 2 in
-  none (5.5 m, a collision ending every episode). The same recipe without the stack on the AVX2
-  CPU lapped in every training-time episode at 20,000 steps in 3 of 3 seeds (first at 20,000,
-  15,000 and 10,000 steps) and in 100 / 100 / 100 % of the 20 episodes (docs/results/avx2, "first
-  20,000 steps"). Two earlier single seeds agree that the stack is no sure speed-up: one on
-  the AVX2 CPU lapped in 5 of 5 training-time episodes at 10,000 steps, one on the Intel CPU
-  had no lap at 30,000 (both run folders lost with their machines). Three seeds are few and
-  these spread wide (one lapping at 15,000 steps, one stuck in the tanh's corner for 15,000),
-  but at this budget the stack did not help, and it costs a little more per update (the
-  first convolution reads 9 channels: 0.35 s against 0.31 s for the CNN's forward and
-  backward pass on 64 frames under bf16 here): the DrQ recipe keeps one frame.
+  **A frame stack of 3: two seeds of three lap at 35,000 steps, later than the recipe, and
+  one never drives.** On another CPU (notes). Seeds 1 and 2 lap in 20 of 20 seeded episodes
+  (best.pt at 25,000 and 30,000 steps: 28.6 and 27.9 lane metres, 28.2 and 27.5 net,
+  |lateral| 2.5 and 7.4 cm, |omega| 0.56 and 0.60 rad/s) and turn back in 40 and 45 % of
+  them (the clockwise starts, as the recipe does). Seed 0 never lapped in a training-time
+  evaluation (5 episodes every 5,000 steps): at each of the seven it left the road within
+  about 0.8 m, turning (|omega| 0.8-2.2 rad/s), so its best.pt is the first (5,000 steps)
+  and leaves the road within 1.4 m in every episode. Its 35,000-step latest.pt under the
+  report's protocol (`python scripts/evaluate.py run=RUNS/pixels_drq_fs3_s0
+  checkpoint=latest.pt`) laps in 6 of 20 episodes (9.0 lane metres, |lateral| 6.7 cm,
+  |omega| 1.06 rad/s, 14 end early, 1 in a collision); its 20,000-step latest.pt had lapped
+  in 7 of 20: nothing gained in the last 15,000 steps. The first training-time evaluation
+  lapping 5 of 5 came at 15,000 steps (seed 1; 4 of 5 at 20,000), 30,000 (seed 2, which
+  drove the dead-straight line of the directed rows, |omega| 0, 0.87 m off the road, at
+  5,000, 10,000 and 15,000 steps) and never (seed 0); the recipe without the stack did so at
+  20,000, 15,000 and 10,000 steps on the AVX2 CPU and laps in 100 / 100 / 100 % of the
+  episodes at 35,000 steps on both CPUs it ran on (docs/results/learning, docs/results/avx2).
+  On other maps seeds 1 and 2 lap loop in every episode and town in 60 and 80 %, and circle on
+  zigzag (0 %), as the recipe's agents do; seed 0 leaves the road on all three. Two earlier
+  single seeds agree that the stack is no sure speed-up: one on the AVX2 CPU lapped in 5 of 5
+  training-time episodes at 10,000 steps, one on the Intel CPU had no lap at 30,000 (both run
+  folders lost with their machines). It also costs a little more per update (the first
+  convolution reads 9 channels: 0.35 s against 0.31 s for the CNN's forward and backward pass
+  on 64 frames under bf16 here). Three seeds are few, but none of them beats the recipe and
+  one fails where no recipe seed has: the DrQ recipe keeps one frame.
 
   **LayerNorm + tanh on the CNN's features: as good as the recipe, not better.** All three
   seeds lap in 20 of 20 seeded episodes at the full 35,000 steps (best.pt at 20,000, 35,000
