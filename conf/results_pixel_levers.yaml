@@ -1,13 +1,13 @@
 # python scripts/results_report.py --config-name results_pixel_levers runs_root=RUNS
 # The levers tried on the DrQ raw-CNN recipe after docs/results/learning was written, each at
 # that report's protocol and pixel budget (35,000 steps, 3 seeds), so its rows compare with
-# the DrQ row there (the frame-stack and LayerNorm rows: on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
+# the DrQ row there (the frame-stack, LayerNorm and pre-tanh penalty rows: on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
 # gone is read from the archive beside the report (docs/results/pixel_levers/data).
 runs_root: ???
 out: docs/results/pixel_levers
 title: "The DrQ raw-CNN recipe: levers after the main report"
 notes: |
-  Everything here but the frame-stack and LayerNorm rows (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
+  Everything here but the frame-stack, LayerNorm and pre-tanh penalty rows (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
   thread per training, three trainings at a time (load average 3.0-3.4; about 90 minutes per run). RUNS stands for the folder
   the runs were written to. The baseline is the DrQ row of docs/results/learning
   (`+recipe=pixels_drq`: DrQ random shifts, 3-step returns, the lane reward with beta 3): laps
@@ -32,6 +32,9 @@ notes: |
   # LayerNorm + tanh on the CNN's flat features, the full 35,000 steps (seeds 0 and 1 in two
   # sittings: stopped after the 10,000-step checkpoint, then continued with train.resume=true)
   python scripts/train.py +recipe=pixels_drq algo.layer_norm=true seed=$s                # pixels_drq_ln_s$s
+  # a penalty on the actor's pre-tanh output (weight 1.0), the full 35,000 steps (seeds 0 and 1 in
+  # two sittings: their processes ended with a session, then continued with train.resume=true)
+  python scripts/train.py +recipe=pixels_drq algo.preact_penalty=1.0 seed=$s             # pixels_drq_pre_s$s
   ```
 
   The directed-progress rows (`reward.progress_direction=start`: progress measured along the
@@ -58,6 +61,15 @@ notes: |
   each), were stopped there at a session's end, and were continued to 35,000 with
   `train.resume=true` (replay saved) beside seed 2, started from nothing: the three at a time
   (load average about 3.1). Their wall minutes add up the two sittings.
+
+  The pre-tanh-penalty row (`algo.preact_penalty=1.0`: the mean square of the actor's
+  pre-tanh output added to its loss, to keep it off the tanh's flat corners) ran on the same
+  machine and frozen tree, at the full 35,000 steps. Seeds 0 and 1 ran two at a time until a
+  session ended (after their 25,000- and 15,000-step checkpoints; steps past those were lost
+  with the processes) and were continued in the next with `train.resume=true` (replay saved),
+  beside seed 2, started from nothing, and the frame-stack row's last 15,000 steps: these
+  three at nice 10 (load average about 6 until the frame-stack runs ended, then 2-3). Their
+  wall minutes add up the sittings, each to its process's last logged line.
 refresh_missing_metrics: false
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
@@ -71,6 +83,7 @@ rows:
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3)": [pixels_drq_fs3_s0, pixels_drq_fs3_s1, pixels_drq_fs3_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)": [pixels_drq_ln_s0, pixels_drq_ln_s1,
                                                                                              pixels_drq_ln_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0)": [pixels_drq_pre_s0, pixels_drq_pre_s1, pixels_drq_pre_s2]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
@@ -78,7 +91,8 @@ generalisation:
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 15, directed progress)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3)",
-         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)"]
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)",
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0)"]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
@@ -212,6 +226,35 @@ conclusions: |
   10,000 steps (seed 0 lapping in 19 of 20 there) was the best seed, not the row. So the DrQ
   recipe stays as it is: `algo.layer_norm=true` stays an option for pixels (no harm in these
   three seeds), not a lever.
+
+  **A pre-tanh penalty (weight 1.0): off the tanh's corner, and it drives worse.** On another
+  CPU (notes). It does what it is for: the share of action components past |0.99| was 0.00
+  over all of training in every seed (`actor_saturated` in each run's train.jsonl). But the
+  dead-straight line it was meant to break came anyway, unsaturated: at 5,000 steps every seed
+  drove nearly straight off the road (|omega| 0.08-0.10 rad/s, 0.8-1.3 m), and seed 0 did so
+  at every training-time evaluation to the end (|omega| at most 0.18 rad/s, never past 1.7 m).
+  Seeds 1 and 2 began to steer later; the first training-time evaluation lapping 5 of 5 came
+  at 20,000 steps (seed 1); seed 2's lapped 4 of 5 at 30,000 steps and none at 35,000; seed 0
+  never lapped (the recipe without the penalty: 5 of 5 in every seed by 20,000 steps on the
+  AVX2 CPU). Under the report's protocol the row laps in 0 / 60 / 55 % of the 20 episodes
+  (best.pt at 5,000, 35,000 and 30,000 steps; the recipe: 100 / 100 / 100 %): seed 0 leaves
+  the road within 0.9 m in every episode; seed 1 weaves (|omega| 1.79 rad/s against the
+  recipe's 0.56; 8 of 20 episodes end, 7 off the road and 1 in a collision); seed 2 laps in 11
+  and leaves the road in 9 (|lateral| 8.8 cm). Where it laps it is slow, as on the encoded
+  lane recipe (docs/results/avx2: 21.9-23.7 net lane metres against 28.4-28.7): seed 1's
+  training-time evaluations that lapped drove 20.4-21.7 lane metres per 1000-step episode,
+  the recipe 28.5 under the protocol (docs/results/avx2). The latest checkpoints under the same protocol (`python
+  scripts/evaluate.py run=RUNS/pixels_drq_pre_s$s checkpoint=latest.pt`): seed 0's lapped in 7
+  of 20 (8.2 lane metres, 10.2 cm, 0.34 rad/s, 13 off the road), seed 2's in none (off the
+  road after 1.3 m): best.pt kept by driving kept the one checkpoint of seed 2 that drove. On
+  other maps seeds 1 and 2 lap loop in every episode and town in 80 and 40 % (one of seed 2's
+  5 town episodes ends in a collision), zigzag in none; seed 0 leaves the road on all three. Our
+  reading, not measured: the action space is symmetric around the middle of the wheel range,
+  so a pre-tanh output pulled towards 0 is both wheels at one middle speed, straight ahead and
+  slower: the penalty pulls towards the line it was meant to break, and towards half speed.
+  So the DrQ recipe keeps no penalty; against the saturated corner something else is needed
+  (left to try: a penalty on the distance to the nearest corner only, or a wider exploration
+  noise early).
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
