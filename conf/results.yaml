@@ -409,8 +409,8 @@ conclusions: |
   and appearance tables' net lane metres (their evaluations predate the metric). Three pixel
   levers are not in this report's runs but were run since at its 35,000 steps on a third CPU
   (docs/results/pixel_levers). A frame stack of 3 (`obs.frame_stack=3`) laps in 0 / 100 / 100 %
-  of the 20 episodes (the recipe without it: 100 / 100 / 100 %): its first laps came at 15,000
-  and 30,000 steps, and seed 0 never drove. LayerNorm (`algo.layer_norm` then acted on vector
+  of the 20 episodes (the recipe without it: 100 / 100 / 100 %): its first evaluations lapping
+  5 of 5 came at 15,000 and 30,000 steps, and seed 0 never drove. LayerNorm (`algo.layer_norm` then acted on vector
   inputs only and was silently ignored for pixels, mended since) laps in 20 of 20 episodes in
   3 of 3 seeds as the recipe does, no sooner, and turns back as often. A pre-tanh penalty
   (`algo.preact_penalty=1.0`) keeps the actor off the tanh's corner and laps in 0 / 60 / 55 %,

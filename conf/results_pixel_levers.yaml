@@ -182,8 +182,8 @@ conclusions: |
   Left to try: the heading term back at a small weight beside the directed progress, or
   something against the saturated corner (a penalty on the actor's pre-tanh output).
 
-  **A frame stack of 3: two seeds of three lap at 35,000 steps, later than the recipe, and
-  one never drives.** On another CPU (notes). Seeds 1 and 2 lap in 20 of 20 seeded episodes
+  **A frame stack of 3: two seeds of three lap at 35,000 steps, one of them late, and one
+  never drives.** On another CPU (notes). Seeds 1 and 2 lap in 20 of 20 seeded episodes
   (best.pt at 25,000 and 30,000 steps: 28.6 and 27.9 lane metres, 28.2 and 27.5 net,
   |lateral| 2.5 and 7.4 cm, |omega| 0.56 and 0.60 rad/s) and turn back in 40 and 45 % of
   them (the clockwise starts, as the recipe does). Seed 0 never lapped in a training-time
