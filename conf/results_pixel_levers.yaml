@@ -186,7 +186,7 @@ conclusions: |
   never drives.** On another CPU (notes). Seeds 1 and 2 lap in 20 of 20 seeded episodes
   (best.pt at 25,000 and 30,000 steps: 28.6 and 27.9 lane metres, 28.2 and 27.5 net,
   |lateral| 2.5 and 7.4 cm, |omega| 0.56 and 0.60 rad/s) and turn back in 40 and 45 % of
-  them (the clockwise starts, as the recipe does). Seed 0 never lapped in a training-time
+  them (the recipe: 40 %, its 8 clockwise starts). Seed 0 never lapped in a training-time
   evaluation (5 episodes every 5,000 steps): at each of the seven it left the road within
   about 0.8 m, turning (|omega| 0.8-2.2 rad/s), so its best.pt is the first (5,000 steps)
   and leaves the road within 1.4 m in every episode. Its 35,000-step latest.pt under the
@@ -205,8 +205,8 @@ conclusions: |
   training-time episodes at 10,000 steps, one on the Intel CPU had no lap at 30,000 (both run
   folders lost with their machines). It also costs a little more per update (the first
   convolution reads 9 channels: 0.35 s against 0.31 s for the CNN's forward and backward pass
-  on 64 frames under bf16 here). Three seeds are few, but none of them beats the recipe and
-  one fails where no recipe seed has: the DrQ recipe keeps one frame.
+  on 64 frames under bf16 here). Three seeds are few, but none laps more often than the recipe's
+  and one fails where no recipe seed has: the DrQ recipe keeps one frame.
 
   **LayerNorm + tanh on the CNN's features: as good as the recipe, not better.** All three
   seeds lap in 20 of 20 seeded episodes at the full 35,000 steps (best.pt at 20,000, 35,000
