@@ -232,13 +232,13 @@ conclusions: |
   over all of training in every seed (`actor_saturated` in each run's train.jsonl). But the
   dead-straight line it was meant to break came anyway, unsaturated: at 5,000 steps every seed
   drove nearly straight off the road (|omega| 0.08-0.10 rad/s, 0.8-1.3 m), and seed 0 did so
-  at every training-time evaluation to the end (|omega| at most 0.18 rad/s, never past 1.7 m).
+  at every training-time evaluation to the end (|omega| at most 0.24 rad/s, never past 1.7 m).
   Seeds 1 and 2 began to steer later; the first training-time evaluation lapping 5 of 5 came
   at 20,000 steps (seed 1); seed 2's lapped 4 of 5 at 30,000 steps and none at 35,000; seed 0
   never lapped (the recipe without the penalty: 5 of 5 in every seed by 20,000 steps on the
   AVX2 CPU). Under the report's protocol the row laps in 0 / 60 / 55 % of the 20 episodes
   (best.pt at 5,000, 35,000 and 30,000 steps; the recipe: 100 / 100 / 100 %): seed 0 leaves
-  the road within 0.9 m in every episode; seed 1 weaves (|omega| 1.79 rad/s against the
+  the road within 0.9 m in every episode; seed 1 turns hard (|omega| 1.79 rad/s against the
   recipe's 0.56; 8 of 20 episodes end, 7 off the road and 1 in a collision); seed 2 laps in 11
   and leaves the road in 9 (|lateral| 8.8 cm). Where it laps it is slow, as on the encoded
   lane recipe (docs/results/avx2: 21.9-23.7 net lane metres against 28.4-28.7): seed 1's
