@@ -1,13 +1,13 @@
 # python scripts/results_report.py --config-name results_pixel_levers runs_root=RUNS
 # The levers tried on the DrQ raw-CNN recipe after docs/results/learning was written, each at
 # that report's protocol and pixel budget (35,000 steps, 3 seeds), so its rows compare with
-# the DrQ row there (the frame-stack, LayerNorm and pre-tanh penalty rows: on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
+# the DrQ row there (the frame-stack, LayerNorm, pre-tanh penalty and 1-step rows: on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
 # gone is read from the archive beside the report (docs/results/pixel_levers/data).
 runs_root: ???
 out: docs/results/pixel_levers
 title: "The DrQ raw-CNN recipe: levers after the main report"
 notes: |
-  Everything here but the frame-stack, LayerNorm and pre-tanh penalty rows (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
+  Everything here but the frame-stack, LayerNorm, pre-tanh penalty and 1-step rows (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
   thread per training, three trainings at a time (load average 3.0-3.4; about 90 minutes per run). RUNS stands for the folder
   the runs were written to. The baseline is the DrQ row of docs/results/learning
   (`+recipe=pixels_drq`: DrQ random shifts, 3-step returns, the lane reward with beta 3): laps
@@ -35,6 +35,8 @@ notes: |
   # a penalty on the actor's pre-tanh output (weight 1.0), the full 35,000 steps (seeds 0 and 1 in
   # two sittings: their processes ended with a session, then continued with train.resume=true)
   python scripts/train.py +recipe=pixels_drq algo.preact_penalty=1.0 seed=$s             # pixels_drq_pre_s$s
+  # the DrQ shifts without the 3-step returns (one of the recipe's two levers taken away), 35,000 steps
+  python scripts/train.py +recipe=pixels_drq replay.n_step=1 seed=$s                     # pixels_drq_n1_s$s
   ```
 
   The directed-progress rows (`reward.progress_direction=start`: progress measured along the
@@ -70,6 +72,12 @@ notes: |
   beside seed 2, started from nothing, and the frame-stack row's last 15,000 steps: these
   three at nice 10 (load average about 6 until the frame-stack runs ended, then 2-3). Their
   wall minutes add up the sittings, each to its process's last logged line.
+
+  The 1-step row (`replay.n_step=1`: the recipe's DrQ shifts with 1-step returns, which asks
+  whether the 3-step returns are needed; the plain pixel recipe of docs/results/learning has
+  neither lever) ran on the same machine and frozen tree at the full 35,000 steps in one
+  sitting, its three seeds at a time (load average about 3; from its 12th to its 53rd minute beside three
+  more trainings at nice 10, which took about 7 % of a core each and were stopped).
 refresh_missing_metrics: false
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
@@ -84,6 +92,7 @@ rows:
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)": [pixels_drq_ln_s0, pixels_drq_ln_s1,
                                                                                              pixels_drq_ln_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0)": [pixels_drq_pre_s0, pixels_drq_pre_s1, pixels_drq_pre_s2]
+  "Raw CNN TD3 (recipe, DrQ shifts, 1-step returns)": [pixels_drq_n1_s0, pixels_drq_n1_s1, pixels_drq_n1_s2]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
@@ -92,7 +101,8 @@ generalisation:
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, beta 3, directed progress)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)",
-         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0)"]
+         "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0)",
+         "Raw CNN TD3 (recipe, DrQ shifts, 1-step returns)"]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
@@ -255,6 +265,23 @@ conclusions: |
   So the DrQ recipe keeps no penalty; against the saturated corner something else is needed
   (left to try: a penalty on the distance to the nearest corner only, or a wider exploration
   noise early).
+
+  **DrQ shifts with 1-step returns: one seed laps, late; the 3-step returns are needed.** On
+  another CPU (notes). Under the report's protocol the row laps in 100 / 90 / 0 % of the 20
+  episodes (best.pt at 30,000, 35,000 and 5,000 steps; the recipe with its 3-step returns: 100 /
+  100 / 100 %). The first training-time evaluation lapping 5 of 5 came at 30,000 steps (seed 0,
+  after 1 of 5 at 10,000 and none at 15,000-25,000; at 35,000 every episode ended again,
+  after 2.4 m on average), never for seed 1 (no lap until 4 of 5 at 35,000, its last) and never for seed 2, which
+  drove the dead-straight line of the directed rows (|omega| 0, 0.87 m off the road) at all
+  seven; the recipe did so in every seed by 20,000 steps on the AVX2 CPU. Seed 0's best.pt drives
+  clean laps: 28.0 lane metres with the net equal (turned back in none of the 20 episodes, where
+  the recipe turns around in its 8 clockwise starts), |lateral| 5.3 cm, |omega| 0.63 rad/s. Seed
+  1's is less clean: 24.3 lane metres, 21.2 net (turned back in 3 of 20), 11.6 cm,
+  1.13 rad/s, 2 of 20 episodes ending in a collision. On other maps seeds 0 and 1 lap loop in
+  every episode, town in 80 and 0 %, zigzag in none; seed 2 leaves the road on all three. With
+  the plain pixel recipe (neither lever: 40 % in its one seed, docs/results/learning) this says
+  the shifts alone are not what made the recipe drive. The other half of the question (3-step
+  returns without the shifts: `algo.augment_shift=0`) is not run yet.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
