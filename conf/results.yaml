@@ -404,9 +404,9 @@ conclusions: |
   learner. That in-series run reproduced encoded_n3b15_s0, run two code versions earlier,
   bit for bit (the same return and lane metres at every evaluation).
 
-  **Not done, and why.** The expert warm-up on pixels, and 3-step returns without the DrQ shifts
-  (each DrQ pixel run is about 1.5 hours of a core here, 3 seeds about 5); the generalisation
-  and appearance tables' net lane metres (their evaluations predate the metric). Four pixel
+  **Not done, and why.** The expert warm-up on pixels (started since, not finished;
+  each DrQ pixel run is about 1.5 hours of a core here, 3 seeds about 5); the generalisation
+  and appearance tables' net lane metres (their evaluations predate the metric). Five pixel
   levers are not in this report's runs but were run since at its 35,000 steps on a third CPU
   (docs/results/pixel_levers). A frame stack of 3 (`obs.frame_stack=3`) laps in 0 / 100 / 100 %
   of the 20 episodes (the recipe without it: 100 / 100 / 100 %): its first evaluations lapping
@@ -417,7 +417,9 @@ conclusions: |
   nearly straight off the road in its first evaluations and slower where it laps. The DrQ
   shifts with 1-step returns (`replay.n_step=1`) lap in 100 / 90 / 0 %, the first 5-of-5
   evaluation at 30,000 steps in one seed and never in the others: the 3-step returns are
-  needed. These
+  needed. The 3-step returns without the shifts (`algo.augment_shift=0`) lap in 100 / 100 / 75 %,
+  but one seed turns back in all 20 episodes and one ends 5 of 20 early: the shifts are needed
+  too. These
   runs kept best.pt by clean lane metres (the default when they ran), which counts a circle's
   lane metres; for the agents that lap the two differ by at most the metres before a U-turn
   (0.4 of 28.6 m for the DrQ agents). New runs keep it by clean net lane metres, which circles

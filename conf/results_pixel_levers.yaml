@@ -1,13 +1,13 @@
 # python scripts/results_report.py --config-name results_pixel_levers runs_root=RUNS
 # The levers tried on the DrQ raw-CNN recipe after docs/results/learning was written, each at
 # that report's protocol and pixel budget (35,000 steps, 3 seeds), so its rows compare with
-# the DrQ row there (the frame-stack, LayerNorm, pre-tanh penalty and 1-step rows: on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
+# the DrQ row there (the frame-stack, LayerNorm, pre-tanh penalty, 1-step and no-shift rows: on another CPU; see its notes). RUNS: the folder holding the run folders named below; a run folder that is
 # gone is read from the archive beside the report (docs/results/pixel_levers/data).
 runs_root: ???
 out: docs/results/pixel_levers
 title: "The DrQ raw-CNN recipe: levers after the main report"
 notes: |
-  Everything here but the frame-stack, LayerNorm, pre-tanh penalty and 1-step rows (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
+  Everything here but the frame-stack, LayerNorm, pre-tanh penalty, 1-step and no-shift rows (below) ran on the main report's machine (an Intel CPU with AMX): 2 shared CPU cores, no GPU, torch 2.13.0+cpu, one torch
   thread per training, three trainings at a time (load average 3.0-3.4; about 90 minutes per run). RUNS stands for the folder
   the runs were written to. The baseline is the DrQ row of docs/results/learning
   (`+recipe=pixels_drq`: DrQ random shifts, 3-step returns, the lane reward with beta 3): laps
@@ -37,6 +37,9 @@ notes: |
   python scripts/train.py +recipe=pixels_drq algo.preact_penalty=1.0 seed=$s             # pixels_drq_pre_s$s
   # the DrQ shifts without the 3-step returns (one of the recipe's two levers taken away), 35,000 steps
   python scripts/train.py +recipe=pixels_drq replay.n_step=1 seed=$s                     # pixels_drq_n1_s$s
+  # the 3-step returns without the DrQ shifts (the recipe's other lever taken away), 35,000 steps in
+  # two sittings: stopped after the 5,000-step checkpoint, then continued with train.resume=true
+  python scripts/train.py +recipe=pixels_drq algo.augment_shift=0 seed=$s                # pixels_drq_noshift_s$s
   ```
 
   The directed-progress rows (`reward.progress_direction=start`: progress measured along the
@@ -78,6 +81,13 @@ notes: |
   neither lever) ran on the same machine and frozen tree at the full 35,000 steps in one
   sitting, its three seeds at a time (load average about 3; from its 12th to its 53rd minute beside three
   more trainings at nice 10, which took about 7 % of a core each and were stopped).
+
+  The no-shift row (`algo.augment_shift=0`: the recipe's 3-step returns without its DrQ
+  shifts, the other half of the same question) ran on the same machine and frozen tree at the
+  full 35,000 steps, its three seeds at a time (load average about 3) in two sittings: to
+  their 5,000-step checkpoints (11-15 minutes), where a session ended, then continued with
+  `train.resume=true` (replay saved) to 35,000 in the next (75-80 minutes). Their wall minutes
+  add up the two sittings.
 refresh_missing_metrics: false
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
 protocol:  # the protocol of docs/results/learning (conf/results.yaml)
@@ -93,6 +103,8 @@ rows:
                                                                                              pixels_drq_ln_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0)": [pixels_drq_pre_s0, pixels_drq_pre_s1, pixels_drq_pre_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 1-step returns)": [pixels_drq_n1_s0, pixels_drq_n1_s1, pixels_drq_n1_s2]
+  "Raw CNN TD3 (recipe, 3-step returns, no DrQ shifts)": [pixels_drq_noshift_s0, pixels_drq_noshift_s1,
+                                                           pixels_drq_noshift_s2]
 generalisation:
   maps: [zigzag, loop, town]
   episodes: 5
@@ -102,7 +114,8 @@ generalisation:
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, frame stack 3)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, LayerNorm + tanh on the CNN features)",
          "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0)",
-         "Raw CNN TD3 (recipe, DrQ shifts, 1-step returns)"]
+         "Raw CNN TD3 (recipe, DrQ shifts, 1-step returns)",
+         "Raw CNN TD3 (recipe, 3-step returns, no DrQ shifts)"]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
@@ -280,8 +293,26 @@ conclusions: |
   1.13 rad/s, 2 of 20 episodes ending in a collision. On other maps seeds 0 and 1 lap loop in
   every episode, town in 80 and 0 %, zigzag in none; seed 2 leaves the road on all three. With
   the plain pixel recipe (neither lever: 40 % in its one seed, docs/results/learning) this says
-  the shifts alone are not what made the recipe drive. The other half of the question (3-step
-  returns without the shifts: `algo.augment_shift=0`) is not run yet.
+  the shifts alone are not what made the recipe drive. The other half of the question is the
+  next row.
+
+  **3-step returns without the DrQ shifts: laps, but late and less clean; the shifts are
+  needed too.** On another CPU (notes). Under the report's protocol the row laps in 100 / 100 /
+  75 % of the 20 episodes (best.pt at 20,000, 35,000 and 15,000 steps; the recipe with both
+  levers: 100 / 100 / 100 %). Only seed 1 drives as the recipe does: 28.1 lane metres, 26.1 net,
+  |lateral| 3.8 cm, |omega| 0.70 rad/s (the recipe: 28.6, 28.2, 3.5 cm, 0.56 rad/s). Seed 0
+  laps in every episode but turns back in all 20 (lane metres 2.0-11.8 above the net in each;
+  25.8 lane, 19.4 net) at |omega| 1.41 rad/s; seed 2 laps in 15, and 5 end early (3 off the
+  road, 2 in a collision), at 10.1 cm |lateral|. Turned back: 100 / 70 / 40 % (the recipe:
+  40 %, its 8 clockwise starts). The first training-time evaluation lapping 5 of 5 came at
+  20,000 steps (seed 0, which lapped in none of the three after it, its net lane metres 3.5-3.7
+  against 20.6-24.6 lane metres, at |omega| 1.8-2.2 rad/s), 15,000 (seed 1, and every one after
+  it) and never (seed 2: 4 of 5 at 15,000, 20,000 and 30,000 steps); the recipe did so in every
+  seed by 20,000 steps on the AVX2 CPU. On other maps seeds 1 and 2 lap loop in every episode
+  and town in 80 %, seed 0 loop in none (18.5 lane metres, 2.1 net) and town in 60 %; zigzag in
+  none. So the two levers are not alike: without the 3-step returns two seeds lap (one of them
+  first at 35,000 steps) and one never steers; without the shifts all three lap, but one turns
+  back in every episode and one ends a quarter of them early. The recipe keeps both.
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
