@@ -404,9 +404,13 @@ conclusions: |
   learner. That in-series run reproduced encoded_n3b15_s0, run two code versions earlier,
   bit for bit (the same return and lane metres at every evaluation).
 
-  **Not done, and why.** The expert warm-up on pixels (started since, not finished;
-  each DrQ pixel run is about 1.5 hours of a core here, 3 seeds about 5); the generalisation
-  and appearance tables' net lane metres (their evaluations predate the metric). Five pixel
+  **Not done, and why.** The expert warm-up on pixels as a row: its three seeds reached
+  30,000 of the 35,000 steps on a third CPU, whose machine was then reset (a first look in
+  docs/results/pixel_levers: the first evaluation lapping 5 of 5 at 15,000-20,000 steps, no
+  sooner than the recipe's); on the encoded recipe it laps in 20 of 20 episodes in 3 of 3 seeds at less than
+  half the lateral error, but later, and two seeds of three turn back in 12 of 20
+  (docs/results/avx2), so the recipe keeps its random warm-up. The generalisation and
+  appearance tables' net lane metres (their evaluations predate the metric). Five pixel
   levers are not in this report's runs but were run since at its 35,000 steps on a third CPU
   (docs/results/pixel_levers). A frame stack of 3 (`obs.frame_stack=3`) laps in 0 / 100 / 100 %
   of the 20 episodes (the recipe without it: 100 / 100 / 100 %): its first evaluations lapping

@@ -64,6 +64,12 @@ notes: |
   end = next(i for i, l in enumerate(log) if f"checkpoint at step {step}:" in l)
   (dst / "train.log").write_text("".join(log[:end + 1]))
   EOF
+  # later (2026-12-22), on a fresh machine of the same kind, from a frozen tree at 0da4dfa: new frames and a
+  # new autoencoder by the same two commands (hydra.run.dir=AE_RUN2), the recipe again and the recipe with
+  # the PD expert's warm-up, each seed's two runs side by side
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN2/checkpoints/best.pt seed=$s      # encoded_ae2_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN2/checkpoints/best.pt \
+      train.warmup.policy=expert seed=$s                                                  # encoded_ae2_exp_s$s
   python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
   ```
 
@@ -106,6 +112,7 @@ rows:
                                                                                        pixels_drq20k_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0), tile penalty": [pixels_drq_tile_pp1_s0, pixels_drq_tile_pp1_s1]
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1]), lane reward": [encoded_free_s0, encoded_free_s1, encoded_free_s2]
+  "Encoded TD3 (recipe, PD expert warm-up), lane reward": [encoded_ae2_exp_s0, encoded_ae2_exp_s1, encoded_ae2_exp_s2]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
     "lane reward, recipe": "Encoded TD3 (recipe), lane reward"
@@ -248,6 +255,25 @@ conclusions: |
   terminal added, beta 15) going fast is what pays, and the speed floor only narrows the
   range. The main report's single seed of the earlier recipe did the same (95 %, 34.8 m,
   1.1 m/s).
+
+  **The PD expert's warm-up on the encoded recipe: laps as well and more precisely, but later,
+  and two seeds of three turn back (3 seeds, added later).** On a fresh machine of the same
+  kind (notes) the frames, the autoencoder (validation MSE 0.0029, probe R^2 0.85 and 0.76, as
+  before; 1.9 minutes to collect, 8.4 to pretrain) and the recipe's three runs came out bit for
+  bit as before: every training-time evaluation's return, and each seed's 20 episodes under the
+  protocol, equal to the archived encoded_s0-2's. So the expert row shares the recipe row's
+  autoencoder, and its runs ran beside the recipe's reruns, two at a time. With
+  `train.warmup.policy=expert` (the PD expert with noise drives the 1,000 warm-up steps: two
+  full 500-step episodes, returns 88-158) the three seeds lap in 20 of 20 episodes, as the
+  recipe's do, at less than half its lateral error (|lateral| 0.71 / 0.49 / 0.75 cm against
+  1.49-1.87) and for a higher return (731 / 768 / 655 against 537-614). But they turn more
+  (|omega| 0.88-0.99 rad/s against 0.65-0.68), seeds 0 and 1 turn back in 12 of their 20
+  episodes each (20.6 and 26.8 net lane metres; the recipe: 1 episode of 60), seed 2 drives
+  slower (25.6 lane metres against 28.4-28.7), and they lap later: the first training-time
+  evaluation lapping 5 of 5 came at 15,000, 10,000 and 5,000 steps, the recipe's at 5,000 in
+  every seed. With the state control's ablation (no help at 6,000 steps, docs/results/learning)
+  and the DrQ raw CNN's first look (no sooner by 30,000 steps, docs/results/pixel_levers), the
+  recipe keeps its random warm-up.
 
   The share of saturated components per run (RUNS as above):
 

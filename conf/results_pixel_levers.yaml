@@ -313,6 +313,40 @@ conclusions: |
   none. So the two levers are not alike: without the 3-step returns two seeds lap (one of them
   first at 35,000 steps) and one never steers; without the shifts all three lap, but one turns
   back in every episode and one ends a quarter of them early. The recipe keeps both.
+
+  **The PD expert's warm-up: no sooner by 30,000 steps, a first look, not a row.** The recipe
+  with `train.warmup.policy=expert` (the PD expert with noise drives the 1,000 warm-up steps:
+  two full 500-step episodes, returns 167 and 163 in seed 0; `# pixels_drq_exp_s$s`, seeds 0-2,
+  the same frozen tree and AVX-512 machine as the rows above, three at a time beside that
+  session's evaluations and the test suite) reached its 30,000-step checkpoints; the machine
+  was reset before the last 5,000 steps, and the run folders went with it: no protocol
+  evaluation and no archive. Its training-time evaluations (5 episodes each; laps in 5 / lane
+  metres / net lane metres / |omega| rad/s), as the session read them from the runs' eval.jsonl:
+
+  | step | seed 0 | seed 1 | seed 2 |
+  |---|---|---|---|
+  | 5,000 | 0 / 0.8 / 0.8 / 0.53 | 0 / 0.9 / 0.9 / 0.00 | 0 / 1.2 / 1.2 / 0.49 |
+  | 10,000 | 1 / 6.0 / 5.3 / 2.71 | 0 / 0.8 / 0.8 / 0.06 | 0 / 24.8 / 3.9 / 1.45 |
+  | 15,000 | 0 / 1.3 / 1.3 / 0.32 | 5 / 27.8 / 27.8 / 0.66 | 0 / 23.8 / 3.5 / 2.10 |
+  | 20,000 | 5 / 23.9 / 23.9 / 1.22 | 5 / 26.1 / 18.5 / 0.79 | 5 / 23.7 / 16.2 / 2.12 |
+  | 25,000 | 5 / 24.0 / 24.0 / 0.55 | 5 / 28.1 / 27.4 / 0.75 | 0 / 23.9 / 3.2 / 2.01 |
+  | 30,000 | 5 / 28.5 / 28.5 / 0.59 | 5 / 28.3 / 28.3 / 0.70 | 0 / 25.3 / 3.6 / 1.58 |
+
+  The first evaluation lapping 5 of 5 came at 20,000, 15,000 and 20,000 steps (the recipe with
+  its random warm-up: by 20,000 in every seed on the AVX2 CPU), so the expert's driving in the
+  replay did not make the CNN drive sooner. Seed 1 drove the dead-straight line (|omega| 0.00)
+  at 5,000 steps, as seeds of the other rows did with the random warm-up; seed 2 lapped 5 of 5
+  at 20,000 steps and at 25,000 and 30,000 drove 23.9 and 25.3 lane metres per episode with 3.2
+  and 3.6 of them net (turned back, at |omega| 1.6-2.0 rad/s) and no lap. With the state
+  control's ablation (docs/results/learning: expert warm-up, first evaluation with >= 90 %
+  laps at 3,000-5,000 steps against 2,000-6,000 without) nothing here asks for it: the recipe
+  keeps its random warm-up. The encoded recipe's answer at its full budget and 3 seeds is in
+  docs/results/avx2. A second try from scratch on a fresh AVX2 machine (no native bf16) ran
+  at about 1 update per second per run with the three at a time (the CNN's update alone on
+  one thread there: 1.70 per second in fp32 with channels-last, 0.22 under emulated bf16;
+  `scripts/benchmark.py agent num_threads=1 pixel_batches=64 vector_batches=64`), one update
+  per two env steps, so about 5 hours for 35,000 steps: it was stopped after 7 minutes (1,700-1,800
+  steps).
 hydra:
   run:
     dir: outputs/results/${now:%Y-%m-%d_%H-%M-%S}
