@@ -112,6 +112,7 @@ rows:
                                                                                        pixels_drq20k_s2]
   "Raw CNN TD3 (recipe, DrQ shifts, 3-step returns, pre-tanh penalty 1.0), tile penalty": [pixels_drq_tile_pp1_s0, pixels_drq_tile_pp1_s1]
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1]), lane reward": [encoded_free_s0, encoded_free_s1, encoded_free_s2]
+  "Encoded TD3 (recipe), lane reward, rerun on a fresh machine": [encoded_ae2_s0, encoded_ae2_s1, encoded_ae2_s2]
   "Encoded TD3 (recipe, PD expert warm-up), lane reward": [encoded_ae2_exp_s0, encoded_ae2_exp_s1, encoded_ae2_exp_s2]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
@@ -119,6 +120,11 @@ grid:  # the paper's two questions for embeddings: reward x settings; cells name
     "tile penalty, recipe": "Encoded TD3 (recipe), tile penalty"
     "lane reward, paper settings": "Encoded TD3 (paper settings), lane reward"
     "tile penalty, paper settings": "Encoded TD3 (paper settings), tile penalty"
+generalisation:  # the reruns and the expert row only: the other rows' checkpoints went with their machine
+  maps: [zigzag, loop, town]
+  episodes: 5
+  rows: ["Encoded TD3 (recipe), lane reward, rerun on a fresh machine",
+         "Encoded TD3 (recipe, PD expert warm-up), lane reward"]
 gifs: true
 conclusions: |
   ## What the runs say (written for the runs above)
@@ -261,8 +267,9 @@ conclusions: |
   kind (notes) the frames, the autoencoder (validation MSE 0.0029, probe R^2 0.85 and 0.76, as
   before; 1.9 minutes to collect, 8.4 to pretrain) and the recipe's three runs came out bit for
   bit as before: every training-time evaluation's return, and each seed's 20 episodes under the
-  protocol, equal to the archived encoded_s0-2's. So the expert row shares the recipe row's
-  autoencoder, and its runs ran beside the recipe's reruns, two at a time. With
+  protocol, equal to the archived encoded_s0-2's (the row "rerun on a fresh machine": every
+  column as the recipe row's but the wall minutes, 7 ± 1 against 8 ± 2). So the expert row
+  shares the recipe row's autoencoder, and its runs ran beside the reruns, two at a time. With
   `train.warmup.policy=expert` (the PD expert with noise drives the 1,000 warm-up steps: two
   full 500-step episodes, returns 88-158) the three seeds lap in 20 of 20 episodes, as the
   recipe's do, at less than half its lateral error (|lateral| 0.71 / 0.49 / 0.75 cm against
@@ -274,6 +281,19 @@ conclusions: |
   every seed. With the state control's ablation (no help at 6,000 steps, docs/results/learning)
   and the DrQ raw CNN's first look (no sooner by 30,000 steps, docs/results/pixel_levers), the
   recipe keeps its random warm-up.
+
+  **On other maps (the reruns and the expert row, 5 seeded episodes per map; the other rows'
+  checkpoints went with their machine), with net lane metres.** Both lap `loop` in every
+  episode (28.1 and 27.2 net lane metres). On `town` (3- and 4-way intersections) the recipe
+  laps in 80 / 80 / 60 % of the episodes and the expert-warm-up agents in 80 / 40 / 80 % (2 of
+  seed 1's 5 end in a collision within 100 steps); no other episode ends. There the net lane
+  metres show what the lane metres hide: the recipe drives more than 1 m back against its
+  start's direction in 3 of its 15 episodes (two of seed 2's almost the whole episode: 23.4
+  and 26.6 m), the expert-warm-up agents in 9 of 15, as on large_loop (the PD expert: 0.1 m
+  in one episode, where the two lane lookups choose different lanes at an intersection). On
+  `zigzag`, an open road of 11 tiles that ends, no episode ends and none laps: every agent
+  drives 20-26 lane metres per episode with 0.1-4.5 of them net, so it turns around and
+  drives the road back and forth, where the PD expert drives off its end after 3.0 m.
 
   The share of saturated components per run (RUNS as above):
 
