@@ -317,7 +317,7 @@ conclusions: |
   **The PD expert's warm-up: no sooner by 30,000 steps, a first look, not a row.** The recipe
   with `train.warmup.policy=expert` (the PD expert with noise drives the 1,000 warm-up steps:
   two full 500-step episodes, returns 167 and 163 in seed 0; `# pixels_drq_exp_s$s`, seeds 0-2,
-  the same frozen tree and AVX-512 machine as the rows above, three at a time beside that
+  the frozen tree and AVX-512 machine of the frame-stack to no-shift rows, three at a time beside that
   session's evaluations and the test suite) reached its 30,000-step checkpoints; the machine
   was reset before the last 5,000 steps, and the run folders went with it: no protocol
   evaluation and no archive. Its training-time evaluations (5 episodes each; laps in 5 / lane
