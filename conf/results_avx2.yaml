@@ -66,11 +66,14 @@ notes: |
   EOF
   # later (2026-12-22), on a fresh machine of the same kind, from a frozen tree at 0da4dfa: new frames and a
   # new autoencoder by the same two commands (hydra.run.dir=AE_RUN2), the recipe again and the recipe with
-  # the PD expert's warm-up, each seed's two runs side by side; then the state control again (two, then one beside evaluations)
+  # the PD expert's warm-up, each seed's two runs side by side; then the state control and the
+  # no-speed-floor row again (each: two, then one beside evaluations)
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN2/checkpoints/best.pt seed=$s      # encoded_ae2_s$s
   python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN2/checkpoints/best.pt \
       train.warmup.policy=expert seed=$s                                                  # encoded_ae2_exp_s$s
   python scripts/train.py +recipe=state seed=$s                                                   # state_r2_s$s
+  python scripts/train.py +recipe=encoded obs.checkpoint=AE_RUN2/checkpoints/best.pt env.kwargs.wheel_low=0.0 \
+      env.kwargs.wheel_high=1.0 seed=$s                                                   # encoded_ae2_free_s$s
   python scripts/results_report.py --config-name results_avx2 runs_root=RUNS        # this page
   ```
 
@@ -115,6 +118,8 @@ rows:
   "Encoded TD3 (recipe, no speed floor: wheels in [0, 1]), lane reward": [encoded_free_s0, encoded_free_s1, encoded_free_s2]
   "State TD3 (recipe, control), rerun on a fresh machine": [state_r2_s0, state_r2_s1, state_r2_s2]
   "Encoded TD3 (recipe), lane reward, rerun on a fresh machine": [encoded_ae2_s0, encoded_ae2_s1, encoded_ae2_s2]
+  "Encoded TD3 (recipe, no speed floor: wheels in [0, 1]), lane reward, rerun on a fresh machine": [encoded_ae2_free_s0,
+      encoded_ae2_free_s1, encoded_ae2_free_s2]
   "Encoded TD3 (recipe, PD expert warm-up), lane reward": [encoded_ae2_exp_s0, encoded_ae2_exp_s1, encoded_ae2_exp_s2]
 grid:  # the paper's two questions for embeddings: reward x settings; cells name rows above.
   "Encoded (+recipe=encoded: 3-step returns, beta 15)":
@@ -127,6 +132,7 @@ generalisation:  # the reruns and the expert row only: the other rows' checkpoin
   episodes: 5
   rows: ["State TD3 (recipe, control), rerun on a fresh machine",
          "Encoded TD3 (recipe), lane reward, rerun on a fresh machine",
+         "Encoded TD3 (recipe, no speed floor: wheels in [0, 1]), lane reward, rerun on a fresh machine",
          "Encoded TD3 (recipe, PD expert warm-up), lane reward"]
 gifs: true
 conclusions: |
@@ -286,23 +292,25 @@ conclusions: |
   recipe keeps its random warm-up.
 
   **On other maps (the reruns and the expert row, 5 seeded episodes per map; the other rows'
-  checkpoints went with their machine), with net lane metres.** The state control's reruns
-  came out bit for bit as well (every evaluation metric and the protocol's episodes; wall
-  minutes 5-6 against 7-9). All three rows lap `loop` in every episode (net lane metres
-  27.4-27.9 for the state control, 28.1 and 27.2 for the two encoded rows). On `town` (3- and
-  4-way intersections) the state control laps in 80 % of the episodes in every seed, the recipe
-  in 80 / 80 / 60 % and the expert-warm-up agents in 80 / 40 / 80 % (2 of seed 1's 5 end in a
-  collision within 100 steps); no other episode ends. There the net lane metres show what the
-  lane metres hide: the recipe drives more than 1 m back against its start's direction in 3 of
-  its 15 episodes (two of seed 2's almost the whole episode: 23.4 and 26.6 m), the
-  expert-warm-up agents in 9 of 15, as on large_loop; the state control in none (at most
-  0.22 m, which the turned-back column's 5 cm counts in 2 of 15; the PD expert 0.1 m in one
-  episode: where the two lane lookups choose different lanes at an intersection). On `zigzag`, an open road of 11 tiles that ends, the state
-  control drives off its end after 2.1-3.7 m in every episode, as the PD expert does (3.0 m),
-  while no episode of the two encoded rows ends and none laps: every agent drives 20-26 lane
-  metres per episode with 0.1-4.5 of them net, so it turns around and drives the road back
-  and forth. Our reading, not measured: the state observation holds the lane pose and the
-  curvature ahead, nothing of where the road ends; the camera sees the grass.
+  checkpoints went with their machine), with net lane metres.** The state control's and the
+  no-speed-floor row's reruns came out bit for bit as well (every evaluation metric and the
+  protocol's episodes; trained at 0bdbac6 and 4758774 then, at 0da4dfa now; wall minutes 5-6
+  against 6-9). All four rows lap `loop` in every episode (net lane metres 27.4-27.9 for the
+  state control, 28.1 and 27.2 for the recipe and the expert row, 37.4-37.5 without the speed
+  floor). On `town` (3- and 4-way intersections) the state control laps in 80 % of the
+  episodes in every seed, the recipe in 80 / 80 / 60 %, the no-speed-floor agents in 80 / 60 /
+  80 % and the expert-warm-up agents in 80 / 40 / 80 % (2 of seed 1's 5 episodes end in a
+  collision in each of the last two rows, after 80-500 steps); no other episode ends. There the net lane
+  metres show what the lane metres hide: the recipe drives more than 1 m back against its
+  start's direction in 3 of its 15 episodes (two of seed 2's almost the whole episode: 23.4
+  and 26.6 m), the expert-warm-up agents in 9 of 15, as on large_loop; the state control in
+  none (at most 0.22 m, which the turned-back column's 5 cm counts in 2 of 15), the
+  no-speed-floor agents in one (1.2 m, before a collision; the PD expert 0.1 m in one episode:
+  where the two lane lookups choose different lanes at an intersection). On `zigzag`, an open
+  road of 11 tiles that ends, the state control and one no-speed-floor seed (seed 2) drive off
+  its end after 2.1-3.7 m in every episode, as the PD expert does (3.0 m), while no episode of
+  the other encoded agents ends and none laps: each drives 20-35 lane metres per episode with
+  0.1-4.5 of them net, so it turns around and drives the road back and forth.
 
   The share of saturated components per run (RUNS as above):
 
