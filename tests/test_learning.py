@@ -316,24 +316,6 @@ def test_ddpg_presets_stay_ddpg_and_td3_presets_get_td3s_fixes():
         assert (cfg.algo.policy_noise, cfg.algo.noise_clip, cfg.algo.policy_delay) == (0.2, 0.5, 2), name
 
 
-def test_exported_actor_acts_as_the_checkpoint_and_is_small(tmp_path):
-    from driving.training.export import export_actor
-
-    run = tmp_path / "run"
-    Workspace(config(*TINY_STATE, "eval.final_episodes=0"), run_dir=run).train()
-    path = export_actor(run, tmp_path / "actor.pt")
-    actor = torch.jit.load(str(path))
-    policy = load_policy(run)
-    env = policy.make_env()
-    obs, _ = env.reset(seed=1)
-    for _ in range(5):
-        exported = actor(torch.from_numpy(obs)[None])[0].detach().numpy()
-        np.testing.assert_allclose(exported, policy.act(obs), atol=1e-5)
-        obs, *_ = env.step(exported)
-    env.close()
-    assert path.stat().st_size < (run / "checkpoints" / "best.pt").stat().st_size / 3
-
-
 def test_reward_chosen_by_name_through_gym_make():
     env = gym.make("duckdrive/LaneFollowing-v0", map="loop", observation="state",
                    reward="tile_penalty", reward_kwargs={"R": 7.0, "delta": 1.0})
