@@ -5,6 +5,7 @@
     duckdrive benchmark autoencoder  # pretraining images/s, encode frames/s
     duckdrive benchmark train [autoencoder=AE.pt]  # whole-loop steps/s, sequential vs overlapped
     duckdrive benchmark sim2real [steps=200]       # step cost of each sim-to-real knob, one core
+    duckdrive benchmark memory [phases=switch,cycles,reset]  # RSS across maps, 6 x 6 reset ms
     duckdrive benchmark env out=docs/benchmarks/env.json
     duckdrive benchmark agent num_threads=1 pixel_batches=64 vector_batches=64  # a quick look
 
@@ -27,6 +28,7 @@ SUITES = {
     "autoencoder": "driving.analysis.bench_autoencoder",
     "train": "driving.analysis.bench_train",
     "sim2real": "driving.analysis.bench_sim2real",
+    "memory": "driving.analysis.bench_memory",
 }
 
 
