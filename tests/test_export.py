@@ -129,3 +129,10 @@ def test_state_run_exports_to_a_small_file_that_drives_as_the_checkpoint(tmp_pat
     metadata = {k: json.loads(v) for k, v in session.get_modelmeta().custom_metadata_map.items()}
     assert metadata["action_low"] == [-2.0] and metadata["step"] == policy.step
     assert path.stat().st_size < (run / "checkpoints" / "best.pt").stat().st_size / 3
+
+
+def test_export_without_the_extra_names_it(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "onnxscript", None)  # what an absent package raises
+    with pytest.raises(ModuleNotFoundError, match=r"pip install 'duckdrive\[export\]'"):
+        export_agent(pixel_agent(), tmp_path / "actor.onnx", pixels=True)
+    assert not (tmp_path / "actor.onnx").exists()

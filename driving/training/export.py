@@ -61,6 +61,12 @@ def actor_program(agent: Any, pixels: bool) -> Any:
 
     Copies of the networks are exported, so the agent's own modules keep their train or
     eval mode. `pixels`: the input is uint8 frames, else float32 vectors."""
+    try:
+        import onnx  # noqa: F401
+        import onnxscript  # noqa: F401
+    except ModuleNotFoundError as err:
+        raise ModuleNotFoundError(f"the ONNX export needs {err.name}, which the export extra "
+                                  "installs: pip install 'duckdrive[export]'") from err
     low = torch.as_tensor(agent.action_low, dtype=torch.float32)
     high = torch.as_tensor(agent.action_high, dtype=torch.float32)
     module = ScaledActor(copy.deepcopy(agent.encoder), copy.deepcopy(agent.actor), low, high)
