@@ -40,7 +40,8 @@ from torch import nn
 from driving.training.factory import load_policy
 
 OPSET = 18
-"""ONNX opset of the file: 18 runs on onnxruntime 1.14 (2023) and later."""
+"""ONNX opset of the file, below torch 2.13's default of 20 so that older runtimes load it
+(onnxruntime's compatibility table lists opset 18 from its release 1.14)."""
 
 
 class ScaledActor(nn.Module):
