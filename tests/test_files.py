@@ -1,17 +1,32 @@
-"""driving.files: atomic writes and JSON-lines records that survive a crash."""
+"""driving.files: atomic writes and JSON-lines records that survive a crash, and what a
+killed process leaves behind."""
 
 from __future__ import annotations
 
 import ast
+import errno
+import io
 import logging
+import os
+import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+import torch
 
 import driving.files
 from driving import checkpoint
-from driving.files import JsonlError, atomic_write, read_jsonl, write_text
+from driving.files import (
+    NUMBER,
+    JsonlError,
+    WriteError,
+    atomic_write,
+    read_jsonl,
+    remove_dead_process_folders,
+    remove_orphan_temporaries,
+    write_text,
+)
 from driving.training import logger
 
 
@@ -106,3 +121,77 @@ def test_files_is_the_bottom_layer_and_imports_only_the_standard_library():
     imported |= {node.module.split(".")[0] for node in ast.walk(tree)
                  if isinstance(node, ast.ImportFrom) and node.module}
     assert imported <= set(sys.stdlib_module_names) | {"__future__"}, imported
+
+
+class FullDisk(io.RawIOBase):
+    """A file on a disk that fills up after `room` bytes."""
+
+    def __init__(self, f, room: int):
+        self.f, self.room = f, room
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, data) -> int:
+        if len(data) > self.room:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        self.room -= len(data)
+        return self.f.write(data)
+
+
+def test_a_full_disk_under_torch_save_names_the_file_and_the_free_space(tmp_path):
+    # torch's own error is "[enforce fail at inline_container.cc] unexpected pos": no file.
+    path = tmp_path / "checkpoints" / "latest.pt"
+    with pytest.raises(WriteError, match=r"cannot write .*latest\.pt: No space left on device "
+                                         r"\([0-9.]+ [kMGT]?B(ytes)? free on its file system\)") as err:
+        atomic_write(path, lambda f: torch.save({"w": torch.zeros(10_000)}, FullDisk(f, 1000)))
+    assert err.value.errno == errno.ENOSPC
+    assert not path.exists() and list(path.parent.iterdir()) == []
+
+
+def test_a_write_error_that_is_no_disk_error_passes_unchanged(tmp_path):
+    def buggy(f):
+        raise TypeError("not a tensor")
+
+    with pytest.raises(TypeError, match="not a tensor"):
+        atomic_write(tmp_path / "x.pt", buggy)
+
+
+def test_a_record_field_of_the_wrong_type_names_file_and_line(tmp_path):
+    path = tmp_path / "train.jsonl"
+    path.write_text('{"step": 1}\n{"step": "abc"}\n{"step": 3}\n')
+    with pytest.raises(JsonlError, match=r"train\.jsonl, line 2: 'step' is 'abc'"):
+        read_jsonl(path, fields={"step": NUMBER})
+    path.write_text('{"step": 1}\n{"step": true}\n')  # the last line parsed: it is not torn
+    with pytest.raises(JsonlError, match="line 2: 'step' is True"):
+        read_jsonl(path, fields={"step": NUMBER})
+    assert len(read_jsonl(path)) == 2
+
+
+def test_orphan_temporaries_of_atomic_write_are_removed_and_nothing_else(tmp_path, caplog):
+    orphan = tmp_path / ".latest.pt.k2x_9a0b.tmp"  # mkstemp's name for latest.pt's temporary
+    orphan.write_bytes(b"x" * 2_000_000)
+    keep = ["latest.pt", "notes.tmp", ".hidden", "replay.pt.tmp"]
+    for name in keep:
+        (tmp_path / name).write_text("keep")
+    with caplog.at_level(logging.WARNING):
+        assert remove_orphan_temporaries(tmp_path) == [orphan]
+    assert "2.0 MB" in caplog.text and "latest.pt" in caplog.text
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(keep)
+    assert remove_orphan_temporaries(tmp_path / "missing") == []
+
+
+def test_folders_of_dead_processes_are_removed_those_of_live_ones_kept(tmp_path):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    dead_pid = int(dead.stdout)
+    for name in (f"duckdrive_scene_{dead_pid}_ab12", f"duckdrive_scene_{os.getpid()}_cd34",
+                 "duckdrive_scene_ef56", "other_1_x"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "ground.png").write_bytes(b"png")
+    (tmp_path / f"duckdrive_scene_{dead_pid}_file").write_text("a file, not a folder")
+    removed = remove_dead_process_folders("duckdrive_scene_", tmp_path)
+    assert [p.name for p in removed] == [f"duckdrive_scene_{dead_pid}_ab12"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([
+        f"duckdrive_scene_{os.getpid()}_cd34", "duckdrive_scene_ef56", "other_1_x",
+        f"duckdrive_scene_{dead_pid}_file"])
