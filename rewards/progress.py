@@ -82,3 +82,28 @@ def progress_reward(
         WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value),
         terminal,
     )
+
+
+def driving_reward(
+    alpha: float = 1.0,
+    beta: float = 3.0,
+    gamma: float = 40.0,
+    progress_weight: float = 0.0,
+    omega_weight: float = 0.0,
+    off_road_value: float = -10.0,
+    collision_value: float = -10.0,
+    terminal: str = "add",
+    progress_direction: str = "heading",
+) -> Reward:
+    """The recipe's reward (`reward="driving"`): equation 1's terms with a moderate terminal
+    penalty *added* to the step's reward, where the paper's -1000 replaces it.
+
+        r = alpha * v.d - beta * |l| + gamma * C (+ off_road_value | collision_value at the end)
+
+    Why -10 added: -1000 is about 8x the best discounted return of driving
+    (1.2 / (1 - 0.99) = 120), so the critic ranks standing still above any policy that
+    drives and then fails. beta 3: at 15 a step more than about 5 cm off the lane centre costs
+    more than it earns, and pixel agents learned to leave the road (docs/results).
+    """
+    return progress_reward(alpha, beta, gamma, progress_weight, omega_weight, off_road_value,
+                           collision_value, terminal, progress_direction)

@@ -8,7 +8,6 @@ vector-env workers can build their own reward from plain data).
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -16,10 +15,12 @@ from rewards.base import Reward
 from rewards.epuck import epuck_reward
 from rewards.goal import goal_reward
 from rewards.lane import lane_reward
-from rewards.progress import progress_reward
-from rewards.tile_penalty import tile_penalty_reward
+from rewards.progress import driving_reward, progress_reward
+from rewards.tile_penalty import driving_tile_penalty_reward, tile_penalty_reward
 
 REWARDS: dict[str, Callable[..., Reward]] = {
+    "driving": driving_reward,
+    "driving_tile_penalty": driving_tile_penalty_reward,
     "lane": lane_reward,
     "tile_penalty": tile_penalty_reward,
     "progress": progress_reward,
@@ -29,20 +30,26 @@ REWARDS: dict[str, Callable[..., Reward]] = {
 
 WORLDS: dict[Callable[..., Reward], str] = {
     lane_reward: "lane", tile_penalty_reward: "lane", progress_reward: "lane",
+    driving_reward: "lane", driving_tile_penalty_reward: "lane",
     goal_reward: "goal", epuck_reward: "goal",
 }
 """The world each builder's terms read: "lane" (lane pose, tiles) or "goal" (goal distance,
 range readings). A lane reward on the goal arena would see no lane and pay only its terminal."""
 
 
+def builder_names() -> dict[str, Callable[..., Reward]]:
+    """The `_target_` names a reward node may give: each registered builder's qualified name."""
+    return {f"{b.__module__}.{b.__name__}": b for b in REWARDS.values()}
+
+
 def _builder(target: str) -> Callable[..., Reward]:
-    module, _, name = target.rpartition(".")
-    if not module.startswith("rewards"):
-        raise ValueError(f"reward _target_ {target!r}: only builders in the rewards package are allowed")
-    try:
-        return getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError) as err:
-        raise ValueError(f"reward _target_ {target!r} does not exist: {err}") from err
+    """The registered builder `target` names. Nothing is imported by name: a reward node comes
+    from config files and saved runs, which must never choose code to run."""
+    builders = builder_names()
+    if target not in builders:
+        raise ValueError(f"reward _target_ {target!r} is not a registered reward builder "
+                         f"(one of {sorted(builders)})")
+    return builders[target]
 
 
 def world_of(spec: str | Mapping[str, Any]) -> str | None:

@@ -123,3 +123,20 @@ def tile_penalty_reward(
         WeightedSum(terms, weights), lane_outcomes(off_road_value, collision_value),
         terminal,
     )
+
+
+def driving_tile_penalty_reward(
+    alpha: float = 1.0,
+    beta: float = 3.0,
+    gamma: float = 40.0,
+    delta: float = 0.2,
+    R: float = 500.0,
+    mode: str = "every_step",
+    off_road_value: float = -10.0,
+    collision_value: float = -10.0,
+    terminal: str = "add",
+) -> Reward:
+    """The paper's tile penalty (equations 6-7, delta * T) on the recipe's reward (terminal
+    penalty added, beta 3), so a comparison with `reward="driving"` isolates the tile term."""
+    return tile_penalty_reward(alpha, beta, gamma, delta, R, mode, off_road_value,
+                               collision_value, terminal)

@@ -130,7 +130,7 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     # compares with the row's), read from the checkpoint or from the archived evaluation.
     cached = json.loads((kept / "report_eval_own.json").read_text())
     env_cfg, reward_cfg = _expert_env({"r": [tmp_path / "moved" / "tiny_s0"]}, {})
-    assert reward_cfg["_target_"] == "rewards.progress.progress_reward" and reward_cfg["terminal"] == "add"
+    assert reward_cfg["_target_"] == "rewards.progress.driving_reward" and reward_cfg["terminal"] == "add"
     assert _expert_env({"r": [kept]}, {"r": [cached]}) == (env_cfg, reward_cfg)
     with pytest.raises(ValueError, match="tiny_s0 is only archived"):
         write_report(tmp_path / "runs", tmp_path / "out", rows, {**protocol, "episodes": 3}, [], [],

@@ -1,7 +1,6 @@
-# The tile penalty of the paper's equations 6-7 (delta * T: R for a new tile, -N for a
-# revisit, delta 0.2, R 500) on the recipe's reward (terminal penalty added, beta 3),
-# so the comparison with reward=driving isolates the tile term.
-_target_: rewards.tile_penalty.tile_penalty_reward
+# The paper's tile penalty on the recipe's reward, rewards.tile_penalty.driving_tile_penalty_reward.
+# Keys are here for command-line overrides; values are the builder's defaults (tests/test_defaults.py).
+_target_: rewards.tile_penalty.driving_tile_penalty_reward
 alpha: 1.0
 beta: 3.0
 gamma: 40.0

@@ -134,16 +134,47 @@ def md_head(head: list[str]) -> list[str]:
     return [md_row(head), "|" + "---|" * len(head)]
 
 
+def natural_key(text: str) -> list:
+    """Sort key that orders numbers by value: `beta=3` before `beta=10`."""
+    import re
+
+    return [(0, float(part), "") if re.fullmatch(r"-?\d+(\.\d+)?", part) else (1, 0.0, part)
+            for part in re.split(r"(-?\d+(?:\.\d+)?)", text) if part]
+
+
+def _mean(values: list) -> float | None:
+    nums = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)
+            and not math.isnan(float(v))]
+    return sum(nums) / len(nums) if nums else None
+
+
 def markdown_table(runs: list[Run]) -> str:
+    """One row per run (its last evaluation), sorted by label then seed with numbers by value,
+    and a mean row after each label that has more than one seed. `criterion` is the metric
+    by which the run kept its best.pt."""
     present = [k for k in TABLE_KEYS if any(k in (r.evals[-1] if r.evals else {}) for r in runs)]
-    head = ["run", "seed", "steps", "wall time (min)", "final eval return"] + list(present)
+    head = ["run", "seed", "steps", "wall time (min)", "criterion", "final eval return"] + present
     lines = md_head(head)
-    for r in sorted(runs, key=lambda r: (r.label, r.seed)):
-        last = r.evals[-1] if r.evals else {}
-        row = [f"`{r.label}`", r.seed, str(r.train_steps),
-               _fmt(r.wall_time_s / 60 if r.wall_time_s is not None else None),
-               _fmt(last.get("episode_return"))] + [_fmt(last.get(k)) for k in present]
-        lines.append(md_row(row))
+    groups: dict[str, list[Run]] = {}
+    for r in sorted(runs, key=lambda r: (natural_key(r.label), natural_key(r.seed))):
+        groups.setdefault(r.label, []).append(r)
+    for label, rs in groups.items():
+        for r in rs:
+            last = r.evals[-1] if r.evals else {}
+            row = [f"`{label}`", r.seed, str(r.train_steps),
+                   _fmt(r.wall_time_s / 60 if r.wall_time_s is not None else None),
+                   last.get("criterion") or "-",
+                   _fmt(last.get("episode_return"))] + [_fmt(last.get(k)) for k in present]
+            lines.append(md_row(row))
+        if len(rs) > 1:
+            lasts = [r.evals[-1] if r.evals else {} for r in rs]
+            crit = {e.get("criterion") for e in lasts} - {None}
+            row = [f"`{label}`", f"mean of {len(rs)}",
+                   _fmt(_mean([r.train_steps for r in rs])),
+                   _fmt(_mean([r.wall_time_s / 60 for r in rs if r.wall_time_s is not None])),
+                   ", ".join(sorted(crit)) or "-",
+                   _fmt(_mean([e.get("episode_return") for e in lasts]))]
+            lines.append(md_row(row + [_fmt(_mean([e.get(k) for e in lasts])) for k in present]))
     return "\n".join(lines)
 
 
@@ -206,25 +237,41 @@ def plot_curves(runs: list[Run], out_png: Path, window: int = 5, title: str = ""
 
 
 def controller_reference(run: Run, speed: float = 0.5) -> dict:
-    """Evaluate the scripted PD expert exactly as `run` was evaluated (env, reward, start poses)."""
-    from omegaconf import OmegaConf
-
+    """Evaluate the scripted PD expert exactly as `run` was evaluated: its evaluation env (eval
+    env_kwargs and episode length), reward, episodes and seeded starts, from its checkpoint's
+    config (read as data only)."""
     from driving.experts import ExpertPolicy, LaneFollowingController
-    from driving.training.factory import make_env
+    from driving.training.factory import load_run_config, run_env
     from driving.training.metrics import EVAL_SEED_OFFSET
     from driving.training.rollout import evaluate
 
-    cfg = OmegaConf.load(run.path / ".hydra" / "config.yaml")
-    obs = {"kind": "pixels", "height": cfg.obs.get("height", 120), "width": cfg.obs.get("width", 160)}
-    env = make_env(cfg.env, cfg.get("reward"), obs)
-    seed = cfg.eval.get("seed")
-    seed = int(seed) if seed is not None else int(cfg.seed) + EVAL_SEED_OFFSET
+    cfg, path = load_run_config(run.path)
+    ev = cfg.get("eval") or {}
+    pixels = {**cfg, "obs": {"kind": "pixels", "height": (cfg.get("obs") or {}).get("height", 120),
+                             "width": (cfg.get("obs") or {}).get("width", 160)}}
+    max_steps = ev.get("max_episode_steps")
+    env = run_env(pixels, run.path, None, int(max_steps) if max_steps else None,
+                  **(ev.get("env_kwargs") or {}))
+    seed = ev.get("seed")
+    seed = int(seed) if seed is not None else int(cfg.get("seed", 0)) + EVAL_SEED_OFFSET
     try:
         summary, _ = evaluate(env, ExpertPolicy(env, LaneFollowingController(speed=speed)),
-                              int(cfg.eval.episodes), seed)
+                              int(ev.get("episodes", 5)), seed)
     finally:
         env.close()
     return summary
+
+
+def _eval_setting(run: Run) -> str:
+    """What decides a run's evaluation numbers besides its policy: env, eval settings, reward,
+    seed (one reference row per distinct value)."""
+    import json
+
+    from driving.training.factory import load_run_config
+
+    cfg, _ = load_run_config(run.path)
+    keys = ("env", "eval", "reward", "seed")
+    return json.dumps({k: cfg.get(k) for k in keys}, sort_keys=True, default=str)
 
 
 def write_report(roots: list, out_dir: str | os.PathLike, title: str = "Run comparison",
@@ -237,11 +284,15 @@ def write_report(roots: list, out_dir: str | os.PathLike, title: str = "Run comp
     png = out / "eval_reward.png"
     plot_curves(runs, png, window, title)
     if reference == "controller":
-        # One reference row per distinct env/reward setting would be ideal; the
-        # first run's setting is used, which is every run's in a sweep over agents.
-        ref = controller_reference(runs[0])
-        runs.append(Run(runs[0].path, ["PD controller (reference)"], [ref], None, 0,
-                        common=runs[0].common))
+        # one reference row per distinct evaluation setting, each evaluated as its runs were
+        settings: dict[str, Run] = {}
+        for r in runs:
+            settings.setdefault(_eval_setting(r), r)
+        for i, r in enumerate(settings.values()):
+            name = "PD controller (reference)" if len(settings) == 1 else \
+                f"PD controller (reference, as {r.path.name})"
+            runs.append(Run(r.path, [name], [controller_reference(r)], None, 0,
+                            common=r.common, extra={"reference": i}))
     common = " ".join(f"`{o}`" for o in runs[0].common) or "none"
     text = (f"# {title}\n\n{notes}\n\nSettings shared by every run: {common}\n\n"
             f"{markdown_table(runs)}\n\n![eval reward]({png.name})\n")

@@ -258,8 +258,13 @@ def resolve_checkpoint(path: str | Path, name: str = "best.pt") -> Path:
 
 
 def load_policy(checkpoint_or_run_dir: str | Path, device: str = "cpu") -> LoadedPolicy:
-    """A run's agent from its checkpoint (or run folder), ready to act."""
+    """A run's agent from its checkpoint (or run folder), ready to act.
+
+    The checkpoint is read as data (driving.training.saved): its agent class comes from an
+    allowlist by name, its env id must be registered, and nothing it names is imported or
+    instantiated; NaN or infinite weights are refused."""
     from driving import checkpoint
+    from driving.training import saved
 
     path = resolve_checkpoint(checkpoint_or_run_dir)
     state = checkpoint.load(path, keys=("agent", "config"))  # not an autoencoder's or replay.pt
@@ -267,23 +272,31 @@ def load_policy(checkpoint_or_run_dir: str | Path, device: str = "cpu") -> Loade
     if not isinstance(config, dict) or "algo" not in config:
         raise checkpoint.CheckpointError(f"checkpoint {path}: its config has no algo node, so it "
                                          "is not a training run's checkpoint")
+    config = saved.check_config(config, f"checkpoint {path}")
+    saved.check_finite(state["agent"], path)
     import torch
-    from hydra.errors import InstantiationException
-    from hydra.utils import instantiate
 
     if str(device).startswith("cuda") and not torch.cuda.is_available():
         raise RuntimeError(f"device={device} but torch sees no CUDA device")
     # The workspace saved the algo node with its spaces filled in: no env is needed.
-    with checkpoint.naming(path, also=(InstantiationException,)):
-        agent = instantiate({**config["algo"], "device": device}, _convert_="all")
+    with checkpoint.naming(path):
+        agent = saved.build_agent(config["algo"], f"checkpoint {path}", device)
         agent.load_state_dict(state["agent"])
     return LoadedPolicy(agent, config, path, int(state.get("step", 0)))
 
 
-def make_env_from_run(run_dir: str | Path, render_mode: str | None = None, **env_kwargs: Any) -> gym.Env:
-    """Exactly the env a run trained on (map, reward, observation, encoder), from its checkpoint."""
+def load_run_config(run_dir: str | Path) -> tuple[dict, Path]:
+    """A run's resolved config from its checkpoint, checked to ask for data only
+    (driving.training.saved), and the checkpoint it came from."""
     from driving import checkpoint
+    from driving.training import saved
 
     path = resolve_checkpoint(run_dir)
     config = checkpoint.load(path, keys=("config",))["config"]
+    return saved.check_config(config, f"checkpoint {path}"), path
+
+
+def make_env_from_run(run_dir: str | Path, render_mode: str | None = None, **env_kwargs: Any) -> gym.Env:
+    """Exactly the env a run trained on (map, reward, observation, encoder), from its checkpoint."""
+    config, path = load_run_config(run_dir)
     return run_env(config, path.parent.parent, render_mode, None, **env_kwargs)
