@@ -27,6 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "drive": ("drive", "drive with the scripted PD controller: mp4, camera PNG"),
     "benchmark": ("benchmark", "speed benchmarks: env | agent | autoencoder | train"),
     "results": ("results_report", "the learning results report of seeded runs"),
+    "maps": ("maps", "maps: list | show (top-down PNG) | generate (seeded train/test YAMLs)"),
 }
 """command -> (its module in driving.commands, which is its script's name; what it does)."""
 

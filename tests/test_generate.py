@@ -4,11 +4,13 @@ the PD expert lapping them."""
 
 from __future__ import annotations
 
+import cv2
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import driving.envs  # noqa: F401
+from driving import cli
 from driving.experts import ExpertPolicy, LaneFollowingController
 from driving.training.rollout import evaluate
 from driving.world.generate import (
@@ -176,3 +178,20 @@ def test_pd_expert_drives_generated_junction_maps_without_leaving_the_road(seed,
     assert summary["collided"] == 0 and summary["off_road"] == 0, records
     # the whole episode in the lane's direction: 2.5 laps' time at 0.84 m/s is over 2 laps' metres
     assert summary["net_lane_distance_m"] > 2 * len(road(data)) * data["tile_size"]
+
+
+def test_maps_command_lists_shows_and_generates(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["maps", "list"]) == 0
+    listed = capsys.readouterr().out
+    assert "large_loop" in listed and f"{TEST:,}" in listed
+    for name in ("test:1000004+junctions", "loop"):
+        assert cli.main(["maps", "show", f"map={name}", f"out={tmp_path / 'png'}", "px_per_tile=40"]) == 0
+    image = cv2.imread(str(tmp_path / "png" / "test_1000004+junctions.png"))
+    m = load_named("test:1000004+junctions")
+    assert image.shape[:2] == (round((m.height + 0.5) * 40), round((m.width + 0.5) * 40))
+    assert cli.main(["maps", "generate", "split=test", "count=3", f"out={tmp_path / 'gen'}"]) == 0
+    written = sorted((tmp_path / "gen").glob("*.yaml"))
+    assert [p.name for p in written] == [f"test_{TEST + k}.yaml" for k in range(3)]
+    assert load_map(written[1]).tiles == load_named(f"test:{TEST + 1}").tiles
+    assert not list((tmp_path / "gen").glob("*.log"))
