@@ -1,7 +1,7 @@
 """Community maps load as gym-duckietown loads them, with one warning each; strict raises.
 
-duckietown-world's gd1 maps are not shipped in any cached wheel here, so the three
-cases that failed are reproduced by small maps in tests/data/community/.
+duckietown-world's gd1 maps are not shipped in any cached wheel here, so the cases that
+failed are reproduced by small maps in tests/data/community/.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import pytest
 
 from driving.sim.camera import CameraParams
 from driving.sim.scene import RenderParams, Scene
+from driving.world.lanes import lane_pose
 from driving.world.map import MapError, MapWarning, load_map
 
 DATA = Path(__file__).parent / "data" / "community"
@@ -80,3 +81,31 @@ def test_an_unknown_kind_is_drawn_as_a_generic_box():
     s.close()
     changed = np.abs(img.astype(int) - without.astype(int)).max(axis=2) > 30
     assert changed.mean() > 0.01, changed.mean()  # 2.9 % of the pixels here
+
+
+# gym-duckietown's start of each map, by hand from its reset (x = i * tile_size + p[0][0],
+# z = j * tile_size + p[0][2] for start_tile (i, j)) and in duckdrive's world frame
+# (y = rows * tile_size - z): start tile, gym-duckietown (x, z), world (x, y, heading).
+GD_STARTS = {
+    "mooc_modcon_start": ((2, 2), (1.65, 1.4625), (1.65, 7 * 0.585 - 1.4625, 0.0)),
+    "calibration_ext_start": ((0, 3), (0.48, 2.0475), (0.48, 7 * 0.585 - 2.0475, 0.0)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(GD_STARTS))
+def test_start_pose_lands_where_gym_duckietown_starts_on_the_road(name):
+    tile, (gx, gz), world = GD_STARTS[name]
+    m, caught = load_with_warnings(name)
+    assert not caught
+    assert (tile[0] * m.tile_size + 0.48, tile[1] * m.tile_size + 0.2925) == pytest.approx((gx, gz))
+    assert m.start_pose == pytest.approx(world)
+    assert m.tile_at(*m.start_pose[:2]) == tile
+    assert lane_pose(m, m.start_pose[:2], m.start_pose[2]) is not None  # on the road
+
+
+def test_a_start_pose_on_a_map_without_road_loads_with_the_start_tiles_warning():
+    m, caught = load_with_warnings("calibration_int_start")
+    messages = " | ".join(str(w.message) for w in caught)
+    assert len(caught) == 2 and "unknown kind 'checkerboard'" in messages
+    assert "'start_tile' [0, 3] is on a asphalt tile" in messages
+    assert m.start_pose == pytest.approx((0.48, 7 * 0.585 - 2.0475, 0.0))

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from driving.world.lanes import LANE_OFFSET, geometry, lane_pose
-from driving.world.map import MapError, available_maps, load_map, parse_map
+from driving.world.map import MapError, MapWarning, available_maps, load_map, parse_map
 
 TS = 0.585
 HEADING = {"N": math.pi / 2, "E": 0.0, "S": -math.pi / 2, "W": math.pi}
@@ -123,6 +123,8 @@ def test_a_map_too_large_to_parse_is_refused_before_building_tiles():
     row = ["grass"] * 1000
     with pytest.raises(MapError, match="huge: 1000 x 1000 tiles is too large"):
         parse_map({"tile_size": TS, "tiles": [row] * 1000}, "huge")
+    with pytest.raises(MapError, match="tall: 1 x 129 tiles is too large"):
+        parse_map({"tile_size": TS, "tiles": [["grass"]] * 129}, "tall")
 
 
 def test_start_pose_on_the_road_loads_in_both_forms():
@@ -131,6 +133,36 @@ def test_start_pose_on_the_road_loads_in_both_forms():
     assert m.start_pose == pytest.approx((0.22, 0.3, math.pi / 2))
     g = parse_map({"tile_size": TS, "tiles": tiles, "start_pose": [[0.22, 0.0, 0.2], 1.0]})
     assert g.start_pose == pytest.approx((0.22, TS - 0.2, 1.0))
+
+
+def test_start_pose_is_relative_to_the_start_tile_as_gym_duckietown_reads_it():
+    # Two columns, three rows of road; start_tile [1, 2] is column 1 of the bottom row.
+    # gym-duckietown's reset: x = 1 * TS + 0.4, z = 2 * TS + 0.3 (z counts rows downward),
+    # so world y = 3 * TS - z = TS - 0.3.
+    data = {"tile_size": TS, "tiles": [["straight/N", "straight/N"]] * 3,
+            "start_tile": [1, 2], "start_pose": [[0.4, 0.0, 0.3], 1.5]}
+    m = parse_map(data)
+    assert m.start_pose == pytest.approx((TS + 0.4, TS - 0.3, 1.5))
+    assert m.tile_at(*m.start_pose[:2]) == (1, 2)
+
+
+def test_a_start_pose_without_a_start_tile_is_ignored_with_a_warning_where_tiles_are_drawn():
+    # gym-duckietown adds the pose to a drivable tile drawn at each reset: no one pose to keep.
+    data = {"tile_size": TS, "tiles": [["straight/N", "straight/N"]], "start_pose": [[0.3, 0.0, 0.3], 0.0]}
+    with pytest.warns(MapWarning, match=r"mixed: 'start_pose' .* is relative to the start tile.*ignored"):
+        m = parse_map(data, "mixed")
+    assert m.start_pose is None
+    with pytest.raises(MapError, match=r"mixed: 'start_pose' .*\(strict\)"):
+        parse_map(data, "mixed", strict=True)
+
+
+def test_a_start_pose_on_a_map_without_road_needs_only_to_be_on_the_map():
+    # An arena (goal navigation) has no road; gym-duckietown's calibration_map_int is one.
+    data = {"tile_size": TS, "tiles": [["asphalt"] * 2] * 2, "start_tile": [1, 0],
+            "start_pose": [[0.2, 0.0, 0.1], 0.0]}
+    with pytest.warns(MapWarning, match="'start_tile' \\[1, 0\\] is on a asphalt tile"):
+        m = parse_map(data, "arena")
+    assert m.start_pose == pytest.approx((TS + 0.2, 2 * TS - 0.1, 0.0))
 
 
 def test_a_map_without_road_has_no_lane_geometry(tmp_path):

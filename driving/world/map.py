@@ -20,12 +20,31 @@ each unless `strict=True` (then they are MapErrors): a decorative object (a
 floor tag) off the map is skipped; an object of an unknown kind is kept as a
 generic box that collides only where it reaches a drivable tile; a start_tile
 off the map or off the road is ignored (starts are drawn at random).
+
+start_pose: gym-duckietown's form [[x, y, z], angle] is metres from the north-west corner of
+the start tile (x east, z down the rows, y the height, ignored; angle in radians), as its
+simulator's reset reads it: x = i * tile_size + x, z = j * tile_size + z for start_tile
+(i, j). With no start_tile on the map, gym-duckietown adds it to a drivable tile drawn at each
+reset: the only one where the map has one, otherwise the pose is ignored with a MapWarning
+(strict: an error) and starts are drawn at random. duckdrive's own form [x, y, heading_deg]
+is world metres. Either must be on the map, and on the road where the map has road.
+
+Limits: a map file is read only if it is a regular file of at most MAX_FILE_BYTES; its YAML
+is composed by a loader that stops past MAX_YAML_NODES nodes (an alias counted at each use,
+so a few kilobytes of aliases cannot stand for a billion nodes) or MAX_YAML_DEPTH levels of
+nesting, before any Python object is built; every YAML error, a bad `!!int`, `!!float` or
+`!!timestamp` value among them, is a MapError naming the file and the line. A map name
+('loop') is looked up only inside MAPS_DIR; a path (ending in .yaml or .yml) is read as given.
+The limits are far above every real map: duckietown-world's largest gd1 map, robotarium2,
+is 36 kB with 3,938 YAML nodes, 19 x 10 tiles and 145 objects; the widest, MOOC_modcon,
+has 29 columns; none nests deeper than 8 levels.
 """
 
 from __future__ import annotations
 
 import math
 import reprlib
+import types
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,12 +85,26 @@ DEFAULT_HEIGHT = {"duckie": 0.06, "cone": 0.08, "barrier": 0.08, "duckiebot": 0.
 MESH_HEIGHT = 0.12
 DECORATIVE_KINDS = ("floor_tag", "tag")  # no collision meaning: skipped when off the map
 
-# Sanity bounds. Real maps use tile_size 0.585 and are a few dozen tiles across;
-# the bounds stop typos (1e9 m tiles) and keep parsing within memory (a Tile per cell).
+# Sanity bounds. Real maps use tile_size 0.585 and are at most 29 tiles across; the bounds
+# stop typos (1e9 m tiles) and keep a hostile file from costing more than a second.
 TILE_SIZE_RANGE = (0.05, 10.0)
-MAX_TILES_PER_SIDE = 1000
-MAX_TILES = 250_000
-MAX_OBJECTS = 100_000
+MAX_FILE_BYTES = 256 << 10
+"""Bytes of a map file: 7 times robotarium2 (36 kB); pure-Python YAML scans it in a fraction
+of a second however it is written."""
+MAX_YAML_NODES = 12_000
+"""YAML nodes of a map, each alias counted as the whole node it repeats: 3 times
+robotarium2's 3,938, room for a 98 x 98 grid (the largest the default render.px_per_tile
+draws) with 2,000 nodes of objects; pure-Python PyYAML composes about 30,000 a second on
+2 busy cores, so a file past the limit is refused in under half a second."""
+MAX_YAML_DEPTH = 32
+"""Levels of YAML nesting: real maps reach 8 (an object's place.relative.~SE2Transform.p);
+past about 1,000 PyYAML's recursive composer raises RecursionError."""
+MAX_TILES_PER_SIDE = 128
+"""Tiles a side: 4 times MOOC_modcon's 29. The sim bakes the grid, with 2 tiles of margin,
+into one ground texture of at most 16,384 texels a side (GL's limit), so a 128-tile side
+still renders at render.px_per_tile up to 124 (the default 160 fits 98 a side)."""
+MAX_OBJECTS = 1000
+"""Objects of a map: 7 times robotarium2's 145; each becomes a body in the sim."""
 MAX_OBJECT_HEIGHT = 50.0
 
 
@@ -195,6 +228,8 @@ _REPR.maxstring = _REPR.maxother = 40
 
 def _show(value: Any) -> str:
     """A short repr for messages (a fuzzed or broken map may hold a million-element list)."""
+    if isinstance(value, int) and value.bit_length() > 128:  # repr refuses past 4,300 digits
+        return f"an integer of {value.bit_length()} bits"
     return _REPR.repr(value)
 
 
@@ -202,7 +237,10 @@ def _number(value: Any, where: str, lo: float = -math.inf, hi: float = math.inf)
     """A finite number in [lo, hi], or a MapError naming `where` (the file and the field)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise MapError(f"{where} must be a number, got {_show(value)}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an integer past float's range: YAML reads 400 nines as one
+        x = math.inf
     if not math.isfinite(x):
         raise MapError(f"{where} must be finite, got {_show(value)}")
     if not lo <= x <= hi:
@@ -300,19 +338,15 @@ def _object_pose(desc: dict, h: int, ts: float, where: str) -> tuple[float, floa
 def _parse_tiles(rows: Any, path: str) -> list[list[Tile]]:
     if not isinstance(rows, list) or not rows:
         raise MapError(f"{path}: 'tiles' must be a non-empty list of rows")
-    if len(rows) > MAX_TILES_PER_SIDE:
-        raise MapError(f"{path}: 'tiles' has {len(rows)} rows, more than {MAX_TILES_PER_SIDE}")
-    width = None
+    width = len(rows[0]) if isinstance(rows[0], list) else 0
+    if max(width, len(rows)) > MAX_TILES_PER_SIDE:  # before a Tile is built
+        raise MapError(f"{path}: {width} x {len(rows)} tiles is too large (at most "
+                       f"{MAX_TILES_PER_SIDE} a side)")
     tiles: list[list[Tile]] = []
     for j, row in enumerate(rows):
         if not isinstance(row, list) or not row:
             raise MapError(f"{path}: tiles row {j} must be a non-empty list, got {_show(row)}")
-        if width is None:
-            width = len(row)
-            if width > MAX_TILES_PER_SIDE or width * len(rows) > MAX_TILES:
-                raise MapError(f"{path}: {width} x {len(rows)} tiles is too large (at most "
-                               f"{MAX_TILES_PER_SIDE} a side and {MAX_TILES} in all)")
-        elif len(row) != width:
+        if len(row) != width:
             raise MapError(f"{path}: tiles row {j} has {len(row)} tiles, row 0 has {width} (ragged rows)")
         tiles.append([Tile(i, j, *_parse_tile(text, f"{path}: tiles row {j}, column {i}"))
                       for i, text in enumerate(row)])
@@ -373,22 +407,32 @@ def _parse_object(oname: str, desc: Any, m: Map, strict: bool, unknown_seen: set
     return o
 
 
-def _parse_start_tile(data: dict, m: Map, strict: bool) -> tuple[int, int] | None:
-    if "start_tile" not in data:
+def _parse_start_tile(index: tuple[int, int] | None, m: Map, strict: bool) -> tuple[int, int] | None:
+    """The start tile where it is on the map and drivable; otherwise None, with a MapWarning."""
+    if index is None:
         return None
-    i, j = _index_pair(data["start_tile"], f"{m.path}: 'start_tile'")
-    tile = m.tile(i, j)
+    tile = m.tile(*index)
     if tile is None or not tile.drivable:
         why = "off the map" if tile is None else f"on a {tile.kind} tile, not a drivable one"
-        _warn_or_raise(strict, f"{m.path}: 'start_tile' [{i}, {j}] is {why} "
+        _warn_or_raise(strict, f"{m.path}: 'start_tile' [{index[0]}, {index[1]}] is {why} "
                                f"({m.width} x {m.height} tiles); ignored, starts are drawn at random")
         return None
-    return i, j
+    return index
 
 
-def _parse_start_pose(data: dict, m: Map) -> tuple[float, float, float] | None:
-    """gym-duckietown's [[x, y, z], angle] (x, z metres, z counting rows downward; radians)
-    or [x, y, heading_deg] in world metres; on the map and on the road."""
+def _pose_tile(start_tile: tuple[int, int] | None, m: Map) -> tuple[int, int] | None:
+    """The tile gym-duckietown adds a start_pose to at every reset, where that is one tile:
+    start_tile when it is on the map (drivable or not), else the map's only drivable tile."""
+    if start_tile is not None and m.tile(*start_tile) is not None:
+        return start_tile
+    drivable = m.drivable_tiles()
+    return (drivable[0].i, drivable[0].j) if len(drivable) == 1 else None
+
+
+def _parse_start_pose(data: dict, m: Map, start_tile: tuple[int, int] | None, strict: bool
+                      ) -> tuple[float, float, float] | None:
+    """World (x, y, heading) from gym-duckietown's [[x, y, z], angle], relative to the start
+    tile, or from [x, y, heading_deg] in world metres (see the module docstring)."""
     if "start_pose" not in data:
         return None
     sp, where = data["start_pose"], f"{m.path}: 'start_pose'"
@@ -399,16 +443,29 @@ def _parse_start_pose(data: dict, m: Map) -> tuple[float, float, float] | None:
         if not isinstance(sp[0], (list, tuple)) or len(sp[0]) not in (2, 3):
             raise MapError(f"{where} {form}, got {_show(sp)}")
         xz = [_number(v, f"{where}[0][{k}]") for k, v in enumerate(sp[0])]
-        x, y, heading = xz[0], m.height * m.tile_size - xz[-1], _number(sp[1], f"{where}[1]")
+        heading = _number(sp[1], f"{where}[1]")
+        tile = _pose_tile(start_tile, m)
+        if tile is None:
+            _warn_or_raise(strict, f"{where} {_show(sp)} is relative to the start tile, and the map "
+                                   "has no start_tile on it and more than one drivable tile (gym-duckietown "
+                                   "adds it to a drivable tile drawn at each reset); ignored, starts are "
+                                   "drawn at random")
+            return None
+        # gym-duckietown's frame: x east from the west edge, z down the rows from the top edge.
+        x = tile[0] * m.tile_size + xz[0]
+        y = m.height * m.tile_size - (tile[1] * m.tile_size + xz[-1])
+        where += f" (relative to tile [{tile[0]}, {tile[1]}])"
     else:
         x, y = (_number(v, f"{where}[{k}]") for k, v in enumerate(sp[:2]))
         heading = math.radians(_number(sp[2], f"{where}[2]"))
     if m.tile_at(x, y) is None:
         raise MapError(f"{where} ({x:.2f}, {y:.2f}) m is off the map "
                        f"({m.extent[0]:.2f} x {m.extent[1]:.2f} m)")
+    if not m.drivable_tiles():  # an arena: a start anywhere on it is a start
+        return x, y, heading
     from driving.world.lanes import geometry  # lanes builds on this module
 
-    if not m.drivable_tiles() or not geometry(m).on_road((x, y)):
+    if not geometry(m).on_road((x, y)):
         raise MapError(f"{where} ({x:.2f}, {y:.2f}) m is off the road (tile {m.tile_at(x, y)}); "
                        "every episode would end at its first step")
     return x, y, heading
@@ -436,23 +493,133 @@ def parse_map(data: Any, path: str = "<memory>", name: str | None = None, strict
         o = _parse_object(oname, desc, m, strict, unknown_seen)
         if o is not None:
             m.objects.append(o)
-    m.start_tile = _parse_start_tile(data, m, strict)
-    m.start_pose = _parse_start_pose(data, m)
+    start_tile = _index_pair(data["start_tile"], f"{path}: 'start_tile'") if "start_tile" in data else None
+    m.start_tile = _parse_start_tile(start_tile, m, strict)
+    m.start_pose = _parse_start_pose(data, m, start_tile, strict)
     return m
 
 
 MAPS_DIR = Path(__file__).parent / "maps"
 
 
+class _MapLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader with the map limits applied while it composes, before any Python
+    object is built: an alias adds the node count of all it repeats, so the running count is
+    the size of the document as parse_map would walk it."""
+
+    def __init__(self, raw: bytes, path: str) -> None:
+        super().__init__(raw)
+        self.name = path  # marks in messages name the file
+        self.map_file = path
+        self.depth = 0
+        self.expanded_nodes = 0
+        self.subtree_nodes: dict[int, int] = {}  # id(node) -> its nodes, aliases expanded
+        self.open_subtrees: list[int] = []  # nodes so far under each node being composed
+
+    def fetch_flow_collection_start(self, token_class: Any) -> None:
+        # The scanner looks up to 1,024 characters ahead for a key after each '[' or '{', and
+        # checks every open level each time: 1,000 of them cost a second before the composer
+        # could see the depth.
+        if self.flow_level >= MAX_YAML_DEPTH:
+            raise MapError(f"{self.map_file}: line {self.line + 1}: nested deeper than "
+                           f"{MAX_YAML_DEPTH} levels (the limit; real maps reach 8)")
+        super().fetch_flow_collection_start(token_class)
+
+    def compose_node(self, parent: Any, index: Any) -> yaml.Node:
+        event = self.peek_event()
+        line = f"{self.map_file}: line {event.start_mark.line + 1}"
+        if isinstance(event, yaml.AliasEvent):
+            target = self.anchors.get(event.anchor)
+            if target is not None and id(target) not in self.subtree_nodes:
+                raise MapError(f"{line}: alias *{event.anchor} is inside the node it repeats "
+                               "(a map is finite)")
+            node = super().compose_node(parent, index)  # an undefined alias: ComposerError
+            size = self.subtree_nodes[id(node)]
+            self.expanded_nodes += size
+        else:
+            if self.depth >= MAX_YAML_DEPTH:
+                raise MapError(f"{line}: nested deeper than {MAX_YAML_DEPTH} levels (the limit; "
+                               "real maps reach 8)")
+            self.depth += 1
+            self.expanded_nodes += 1
+            self.open_subtrees.append(0)
+            node = super().compose_node(parent, index)
+            size = 1 + self.open_subtrees.pop()
+            self.subtree_nodes[id(node)] = size
+            self.depth -= 1
+        if self.expanded_nodes > MAX_YAML_NODES:
+            raise MapError(f"{line}: more than {MAX_YAML_NODES} YAML nodes, aliases counted at each "
+                           f"use (the limit; the largest community map has 3,938)")
+        if self.open_subtrees:
+            self.open_subtrees[-1] += size
+        return node
+
+
+def _readable(construct: Any) -> Any:
+    """A SafeLoader constructor whose errors on a bad value (`!!int grass` is a ValueError,
+    `!!timestamp grass` an AttributeError) are ConstructorErrors pointing at the node."""
+    caught = (ValueError, TypeError, AttributeError, OverflowError)
+
+    def explain(node: yaml.Node, e: Exception) -> yaml.constructor.ConstructorError:
+        return yaml.constructor.ConstructorError(
+            None, None, f"cannot read {node.tag} {_show(node.value)}: {e}", node.start_mark)
+
+    def finish(data: types.GeneratorType, node: yaml.Node) -> Any:
+        try:
+            yield from data
+        except caught as e:
+            raise explain(node, e) from None
+
+    def construct_readably(loader: yaml.SafeLoader, node: yaml.Node) -> Any:
+        try:
+            data = construct(loader, node)
+        except caught as e:
+            raise explain(node, e) from None
+        return finish(data, node) if isinstance(data, types.GeneratorType) else data
+
+    return construct_readably
+
+
+for _tag, _construct in yaml.SafeLoader.yaml_constructors.items():
+    _MapLoader.add_constructor(_tag, _readable(_construct))
+
+
+def load_map_yaml(raw: bytes, path: str) -> Any:
+    """The YAML document in `raw` (a map file's bytes) within the map limits; every YAML error
+    is a MapError naming `path`."""
+    if len(raw) > MAX_FILE_BYTES:
+        raise MapError(f"{path}: {len(raw)} bytes, over the limit of {MAX_FILE_BYTES} bytes")
+    loader = None
+    try:
+        loader = _MapLoader(raw, path)  # reads the encoding: bytes that are not UTF-8 fail here
+        return loader.get_single_data()
+    except yaml.YAMLError as e:
+        raise MapError(f"{path}: not valid YAML: {e}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+
+
 def map_path(name_or_path: str | Path) -> Path:
-    """A shipped map name ('loop') or a path to a YAML file."""
+    """A shipped map name ('loop'), looked up only in MAPS_DIR, or a path to a .yaml/.yml file."""
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") and p.exists():
-        return p
     shipped = MAPS_DIR / f"{name_or_path}.yaml"
+    try:
+        is_path = p.suffix in (".yaml", ".yml")
+        found = p.exists() if is_path else None
+        inside = shipped.resolve().is_relative_to(MAPS_DIR.resolve())
+    except (OSError, ValueError) as e:  # a NUL byte, a symlink loop
+        raise MapError(f"map {str(name_or_path)!r}: not a map name or path: {e}") from None
+    if is_path:
+        if not found:
+            raise MapError(f"{p}: no such map file")
+        return p
+    if not inside:
+        raise MapError(f"map {str(name_or_path)!r}: a map name resolves inside {MAPS_DIR} and this "
+                       "one points outside it; give a path to a .yaml file instead")
     if shipped.exists():
         return shipped
-    known = ", ".join(sorted(q.stem for q in MAPS_DIR.glob("*.yaml")))
+    known = ", ".join(available_maps())
     raise MapError(f"map {str(name_or_path)!r}: no such file and no shipped map of that name (shipped: {known})")
 
 
@@ -464,12 +631,16 @@ def load_map(name_or_path: str | Path, strict: bool = False) -> Map:
     """
     path = map_path(name_or_path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as e:
-        raise MapError(f"{path}: not valid YAML: {e}") from None
+        if not path.is_file():
+            raise MapError(f"{path}: not a regular file")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise MapError(f"{path}: {size} bytes, over the limit of {MAX_FILE_BYTES} bytes")
+        with path.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)  # the file may have grown since stat
     except OSError as e:
         raise MapError(f"{path}: cannot read: {e}") from None
-    return parse_map(data, str(path), path.stem, strict=strict)
+    return parse_map(load_map_yaml(raw, str(path)), str(path), path.stem, strict=strict)
 
 
 def available_maps() -> list[str]:
