@@ -1,5 +1,6 @@
 """Scenes in the shared client: the same pose gives the same pixels in any scene, nothing
-parked shows in a camera, textures are checked before they are baked, memory stays bounded."""
+parked shows in a camera, a scene loads another map in place, textures are checked before
+they are baked, and what a process builds stops growing once every look was seen."""
 
 from __future__ import annotations
 
@@ -12,11 +13,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from driving.sim import sensors
 from driving.sim.camera import CameraParams
-from driving.sim.client import SharedClient
+from driving.sim.client import BodyPool, SharedClient
+from driving.sim.ground import GroundShapes, ground_pieces
 from driving.sim.scene import RenderParams, Scene, egl_available
 from driving.sim.sensors import PRESETS, RangeSensor, RayWorld, Solid
-from driving.sim.textures import GL_MAX_TEXTURE_SIZE, check_ground_texture
+from driving.sim.textures import (
+    GL_MAX_TEXTURE_SIZE,
+    check_ground_texture,
+    ground_texture,
+    tile_look,
+    tile_texture,
+)
 from driving.world.map import MapError, load_map, parse_map
 
 BACKENDS = ["tiny", pytest.param("egl", marks=pytest.mark.skipif(
@@ -112,3 +121,94 @@ def test_make_close_cycles_keep_memory_bounded_and_frames_identical():
     assert record["frames_identical_across_cycles"]
     assert record["cycle_growth_after_warmup_mb"] < 40, record
     assert record["step_growth_mb"] < 20, record
+
+
+def _loop(w: int, h: int, margin: int = 1, objects: dict | None = None):
+    """A counter-clockwise loop of w x h tiles with `margin` tiles of grass around it."""
+    rows = [["grass"] * (w + 2 * margin) for _ in range(h + 2 * margin)]
+    top, bottom, left, right = margin, margin + h - 1, margin, margin + w - 1
+    rows[top][left], rows[top][right] = "curve_left/W", "curve_left/N"
+    rows[bottom][left], rows[bottom][right] = "curve_left/S", "curve_left/E"
+    for c in range(left + 1, right):
+        rows[top][c], rows[bottom][c] = "straight/W", "straight/E"
+    for r in range(top + 1, bottom):
+        rows[r][left], rows[r][right] = "straight/S", "straight/N"
+    return parse_map({"tile_size": 0.585, "tiles": rows, "objects": objects or {}}, f"<loop {w}x{h}>")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_map_loaded_in_place_draws_what_a_new_scene_of_that_map_draws(backend):
+    first, second = load_map("loop_obstacles"), load_map("town")
+    s = scene(first, backend)
+    before = [s.render_camera(*pose) for pose in POSES]
+    s.load_map(second)
+    assert s.map is second and len(s.object_ids) == len(second.objects)
+    moved = [s.render_camera(*pose) for pose in POSES]
+    fresh = scene(second, backend)
+    for pose, got in zip(POSES, moved, strict=True):
+        assert np.array_equal(fresh.render_camera(*pose), got)
+    fresh.close()
+    s.load_map(first)
+    for pose, want in zip(POSES, before, strict=True):
+        assert np.array_equal(s.render_camera(*pose), want)
+    s.close()
+
+
+def test_map_switches_and_make_close_cycles_build_no_body_once_every_look_was_seen():
+    """Bodies and ground shapes are what the EGL plugin never frees: their count is the memory."""
+    maps = [_loop(w, h, margin, {"d": {"kind": "duckie", "pos": [0.5, 0.5], "height": 0.06}}
+                  if w == 3 else None)
+            for w, h, margin in ((2, 2, 1), (5, 3, 2), (3, 6, 1), (4, 4, 2))]
+    s = scene(maps[0], "tiny")
+    for m in maps:  # every look once
+        s.load_map(m)
+    s.close()
+    for m in maps:
+        scene(m, "tiny").close()
+    bodies, shapes = s_bodies(), len(GroundShapes.shapes)
+    s = scene(maps[-1], "tiny")
+    for k in range(12):
+        s.load_map(maps[k % len(maps)])
+        s.render_camera(1.0, 1.0, 0.0)
+    s.close()
+    for k in range(8):
+        scene(maps[k % len(maps)], "tiny").close()
+    assert (s_bodies(), len(GroundShapes.shapes)) == (bodies, shapes)
+    ray_bodies = sum(len(b) for b in sensors._Pool.bodies.values())  # the ray worlds' own pool
+    assert BodyPool.count() == bodies - ray_bodies  # every scene is closed: all wait in the pool
+
+
+def s_bodies() -> int:
+    return SharedClient.client.getNumBodies()
+
+
+def test_the_ground_is_the_map_tiles_and_floor_blocks_covering_its_square_once():
+    m = _loop(7, 2, margin=1)
+    g = ground_texture(m, 8)
+    n = g.side // g.px_per_tile
+    cover = np.zeros((n, n), int)
+    for piece in ground_pieces(m, g):
+        c, r = round((piece.x - g.x0) / m.tile_size), round((piece.y - g.y0) / m.tile_size)
+        cover[r:r + piece.span, c:c + piece.span] += 1
+        assert piece.span & (piece.span - 1) == 0  # a power of two: a bounded set of shapes
+    assert (cover == 1).all()
+    assert len(ground_pieces(m, g)) < n * n / 2
+
+
+def test_the_ground_image_lays_out_the_same_tile_textures_the_camera_draws():
+    m = _loop(3, 2, margin=0)
+    g = ground_texture(m, 16)
+    top = g.side // 16 - g.margin_tiles - m.height  # floor rows north of a map wider than tall
+    for row in m.tiles:
+        for t in row:
+            r, c = (top + t.j) * 16, (g.margin_tiles + t.i) * 16
+            assert np.array_equal(g.image[r:r + 16, c:c + 16], tile_texture(*tile_look(t), 16))
+    assert np.array_equal(g.image[:16, :16], tile_texture("floor", "-", 16))
+    assert not np.array_equal(tile_texture("straight", "E", 16), tile_texture("straight", "N", 16))
+
+
+def test_a_baked_ground_is_one_texture_per_map_and_unknown_styles_are_errors():
+    m = load_map("loop")
+    assert len(ground_pieces(m, ground_texture(m, 8, style="baked"))) == 1
+    with pytest.raises(ValueError, match="render.ground: 'mosaic' is not one of"):
+        ground_texture(m, 8, style="mosaic")

@@ -21,19 +21,21 @@ separated from the stage and from each other by the largest camera far plane
 Bodies are never removed: pybullet reuses body ids after removeBody, while the
 EGL plugin keeps the removed body's graphics instance and every texture
 (GLInstancingRenderer never deletes one), so removeBody frees little and risks
-drawing stale geometry. The only way to give a map's memory back is to drop the
-whole client, which `recycle_if_idle` does when no group is in use.
+drawing stale geometry. Dropping the client gives back less than it built (about
+6 MB a map measured over 252 make/close cycles: Mesa and the plugin keep the
+rest), so the client lives as long as the process and what a closed scene held
+waits in `BodyPool` for the next one; with textures shared by tile kind
+(driving/sim/textures.py) that is all a process ever builds.
 """
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import logging
 import os
 import pkgutil
 import sys
 import tempfile
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -42,25 +44,14 @@ from pybullet_utils import bullet_client
 
 log = logging.getLogger(__name__)
 
+FREE_X = -1.0e5
+"""Where free bodies wait (metres along x): out of every camera's and ray's reach."""
+PARK_Z = -20.0
+"""Free and parked bodies sit this far below the ground and the ray plane (metres)."""
 DEFAULT_REACH = 10.0
 """Metres a parked group must stay clear of others before any camera registers a far plane."""
 GAP_MARGIN = 2.0
 """Extra metres between parked groups, beyond the reach."""
-
-
-def _trim_heap() -> None:
-    """Hand freed heap pages back to the OS (glibc only; elsewhere a no-op).
-
-    A dropped client frees its textures into a heap fragmented by the GL driver's
-    small allocations; without a trim, RSS measured after 30 recycles stayed ~430 MB up.
-    """
-    name = ctypes.util.find_library("c")
-    try:
-        trim = ctypes.CDLL(name).malloc_trim if name else None
-    except (OSError, AttributeError):
-        trim = None
-    if trim is not None:
-        trim(0)
 
 
 @contextmanager
@@ -148,11 +139,11 @@ class SharedClient:
 
     @classmethod
     def get(cls, want_egl: bool = False) -> bullet_client.BulletClient:
-        """The client (a fresh one after fork or recycle), with the EGL plugin loaded when asked."""
+        """The client (a fresh one after a fork), with the EGL plugin loaded when asked."""
         if cls.client is None or cls.pid != os.getpid():
             cls.client = bullet_client.BulletClient(connection_mode=p.DIRECT)
             # pybullet's texture cache is keyed by file name and outlives clients: stale pixels
-            # for a reused name, and memory that no recycle gives back.
+            # for a reused name, and memory that nothing gives back.
             cls.client.setPhysicsEngineParameter(enableFileCaching=0)
             cls.pid, cls.egl, cls.groups, cls.staged = os.getpid(), False, [], None
             cls.generation += 1
@@ -242,7 +233,7 @@ class SharedClient:
 
     @classmethod
     def release(cls, group: BodyGroup) -> None:
-        """The group is no longer in use: park it (its bodies stay, for reuse or recycling)."""
+        """The group is no longer in use: park what it still holds; a group that holds nothing goes."""
         group.in_use = False
         if group.host is not None:
             group.host.companions.remove(group)
@@ -255,32 +246,40 @@ class SharedClient:
         if not group.poses and not group.companions:
             cls.groups.remove(group)  # nothing left to park (a ray world hands its bodies on)
 
-    @classmethod
-    def reuse(cls, group: BodyGroup, reach: float = 0.0) -> None:
-        """A released group is in use again (a new scene of the same map), seeing `reach` metres."""
-        group.in_use = True
-        if reach > cls.reach:
-            cls.reach = float(reach)
-            cls.relayout()
-        if cls.staged is None:
-            cls.stage(group)
+
+class BodyPool:
+    """Free bodies of the process's client by look, out of sight, for the next scene that needs one.
+
+    A look is whatever fixes a body's geometry and texture (mesh file, scale, colour): a body
+    taken from the pool is placed, never rebuilt. The EGL plugin draws only bodies made after it
+    was loaded, so a look says whether it was (`SharedClient.egl` when the body was made).
+    """
+
+    generation: int | None = None
+    pid: int | None = None
+    free: dict[tuple, list[int]] = {}
 
     @classmethod
-    def idle(cls) -> bool:
-        return not any(g.in_use for g in cls.groups)
+    def _current(cls) -> None:
+        if cls.generation != SharedClient.generation or cls.pid != os.getpid():
+            cls.generation, cls.pid, cls.free = SharedClient.generation, os.getpid(), {}
 
     @classmethod
-    def recycle_if_idle(cls) -> bool:
-        """Drop the client (and with it every parked body, texture and GL buffer) if nothing is in use.
+    def take(cls, look: tuple, make: Callable[[], int]) -> int:
+        """A free body of this look, or a new one from `make()`."""
+        cls._current()
+        free = cls.free.get(look)
+        return free.pop() if free else make()
 
-        pybullet cannot free an EGL texture any other way. Returns True when it did.
-        """
-        if cls.client is None or cls.pid != os.getpid() or not cls.idle():
-            return False
-        try:
-            cls.client.disconnect()
-        except p.error:
-            pass  # already gone (the server died); nothing left to free
-        cls.client, cls.egl, cls.groups, cls.staged = None, False, [], None
-        _trim_heap()
-        return True
+    @classmethod
+    def give(cls, look: tuple, body: int) -> None:
+        """The body is free again: out of sight until taken."""
+        cls._current()
+        SharedClient.client.resetBasePositionAndOrientation(body, [FREE_X, 0, PARK_Z], [0, 0, 0, 1])
+        cls.free.setdefault(look, []).append(body)
+
+    @classmethod
+    def count(cls) -> int:
+        """Free bodies waiting (all looks)."""
+        cls._current()
+        return sum(len(b) for b in cls.free.values())

@@ -1,24 +1,25 @@
-"""The pybullet world of one map: one textured ground quad, object meshes, the robot.
+"""The pybullet world of one map: ground pieces, object meshes, the robot.
 
-Built once per env; reset moves bodies and never rebuilds (rebuilding leaks
-memory in the EGL plugin). All scenes of a process live in the one shared
-pybullet client of driving/sim/client.py, each as a group of bodies that is
-staged at the origin before its camera renders (so a pose gives the same pixels
-in any env) and parked out of sight otherwise. A closed scene's bodies wait in
-a small pool for the next scene of the same map; when the pool overflows and no
-scene is open, the client is dropped, which is the only way pybullet gives back
-an EGL texture's memory.
+Reset moves bodies and never rebuilds; `Scene.load_map` lays the same scene out
+for another map. All scenes of a process live in the one shared pybullet client
+of driving/sim/client.py, each as a group of bodies that is staged at the origin
+before its camera renders (so a pose gives the same pixels in any env) and
+parked out of sight otherwise. Every body is taken from the process's pool of
+free bodies by look (mesh, scale, colour, or ground texture and size) and given
+back when a map or the scene is done with it: pybullet's EGL plugin frees no
+texture or graphics instance, so what a process has built is what it keeps, and
+with the ground drawn from one texture per tile kind (driving/sim/ground.py)
+that stops growing once every look has been seen.
 
 Rendering uses pybullet's EGL plugin in its projective-texture mode by default:
-uv = (P V x).xy / w with V = identity and a P that maps the texture's world
-square onto [0, 1]^2, so the whole baked map is one texture lookup and no
-shadow map is drawn. TinyRenderer (CPU) is the named fallback; it samples the
-quad's own uv, laid out to match.
+uv = (P V x).xy / w with V = identity and a P that maps world metres onto tiles,
+repeated, so the ground is a texture lookup per piece and no shadow map is
+drawn. TinyRenderer (CPU) is the named fallback; it samples the pieces' own uv,
+laid out to match.
 """
 
 from __future__ import annotations
 
-import itertools
 import logging
 import os
 import subprocess
@@ -32,10 +33,11 @@ import pybullet as p
 
 from driving.sim.appearance import Appearance, ground_homography, palette_lut, recolour_ground
 from driving.sim.camera import CameraParams, projection_matrix, view_matrix
-from driving.sim.client import BodyGroup, SharedClient
+from driving.sim.client import FREE_X, PARK_Z, BodyGroup, BodyPool, SharedClient
+from driving.sim.ground import GroundShapes, ground_pieces, piece_look
 from driving.sim.lens import Lens
-from driving.sim.textures import GroundTexture, bake_ground_texture, check_ground_texture
-from driving.world.map import Map
+from driving.sim.textures import check_ground_texture, ground_texture
+from driving.world.map import Map, MapObject
 
 log = logging.getLogger(__name__)
 MESHES = Path(__file__).parent / "meshes"
@@ -60,6 +62,18 @@ BLOCK_COLOURS = {"house": (0.75, 0.35, 0.25, 1.0), "bus": (0.95, 0.75, 0.1, 1.0)
                  "wall": (0.8, 0.8, 0.8, 1.0)}
 
 
+def _object_look(o: MapObject) -> tuple[str, tuple[float, float, float], tuple[float, ...]]:
+    """Mesh file, scale and RGBA a map object is drawn with."""
+    kind = o.base_kind
+    if kind in OBJECT_LOOK:
+        mesh, rgba = OBJECT_LOOK[kind]
+        return mesh, (o.height,) * 3, rgba
+    if kind in ("floor_tag", "tag"):
+        return "block.obj", (0.08, 0.08, 0.002), (0.1, 0.1, 0.1, 1.0)
+    fl, fw = o.footprint  # blocks, and kinds the map loader let through as generic boxes
+    return "block.obj", (fl, fw, o.height), BLOCK_COLOURS.get(kind, (0.6, 0.6, 0.6, 1.0))
+
+
 @dataclass(frozen=True)
 class RenderParams:
     backend: str = "egl"
@@ -68,6 +82,9 @@ class RenderParams:
     """What to do when EGL cannot load: none (raise) or tiny (log once and use TinyRenderer)."""
     px_per_tile: int = 160
     """Ground texture resolution."""
+    ground: str = "tiles"
+    """How the ground is textured: tiles (shared by every map, memory flat) or baked (one texture
+    per map, the look recorded before tiles; memory grows per distinct map): see GROUND_STYLES."""
     sky_color: tuple[float, float, float] | None = (0.45, 0.82, 1.0)
     """Background colour (RGB in [0, 1]); None keeps the renderer's own."""
     light_direction: tuple[float, float, float] = (0.3, 0.2, 1.0)
@@ -134,118 +151,110 @@ def resolve_backend(backend: str, fallback: str) -> str:
     raise RuntimeError(msg + " Or set render.backend=tiny, or render.fallback=tiny.")
 
 
-POOL_SCENES = 8
-"""Closed scenes kept for reuse by the next scene of the same map."""
-POOL_BYTES = 1 << 30
-"""Estimated bytes of closed scenes kept (their textures dominate)."""
-KEPT_BYTES_PER_TEXEL = 16
-"""What a built ground keeps per texel (measured ~15 with EGL, ~11 with TinyRenderer, 2.2 M texels)."""
-_ground_names = itertools.count()
-
-
-@dataclass
-class _Built:
-    """Bodies of one built map in the shared client, reusable by a later Scene of the same map."""
-
-    group: BodyGroup
-    ground: GroundTexture
-    ground_id: int
-    object_ids: list[int]
-    robot_id: int
-    distractor_ids: list[int]
-    object_rgba: list[tuple[float, float, float, float]]
-    """Each object's own colour (what a scene restores when an episode's appearance is dropped)."""
-    generation: int
-    """The SharedClient generation the bodies live in."""
-
-    @property
-    def nbytes(self) -> int:
-        return self.ground.image.shape[0] * self.ground.image.shape[1] * KEPT_BYTES_PER_TEXEL
-
-
-class _Parked:
-    """Closed scenes by map key, oldest first, bounded by POOL_SCENES and POOL_BYTES.
-
-    When the bound is passed and no scene or ray world is open, the whole client
-    is recycled: pybullet frees EGL textures no other way (removeBody keeps them).
-    While something is open the scenes stay parked (freeing is impossible), and a
-    warning says so once if they pass POOL_BYTES.
-    """
-
-    scenes: list[tuple[tuple, _Built]] = []
-    warned = False
-
-    @classmethod
-    def _current(cls) -> None:
-        cls.scenes = [(k, b) for k, b in cls.scenes
-                      if b.generation == SharedClient.generation and SharedClient.pid == os.getpid()]
-
-    @classmethod
-    def take(cls, key: tuple) -> _Built | None:
-        cls._current()
-        for n, (k, built) in enumerate(cls.scenes):
-            if k == key:
-                del cls.scenes[n]
-                return built
-        return None
-
-    @classmethod
-    def give_back(cls, key: tuple, built: _Built) -> None:
-        cls._current()
-        cls.scenes.append((key, built))
-        held = sum(b.nbytes for _, b in cls.scenes)
-        if len(cls.scenes) <= POOL_SCENES and held <= POOL_BYTES:
-            return
-        if SharedClient.recycle_if_idle():
-            cls.scenes = []
-        elif held > POOL_BYTES and not cls.warned:
-            cls.warned = True
-            log.warning("%d closed scenes (about %d MB) stay parked: pybullet cannot free an EGL "
-                        "texture while any scene of the process is open; they are freed when all "
-                        "envs of the process are closed.", len(cls.scenes), held >> 20)
-
-
-def _scene_key(m: Map, render: RenderParams, robot_height: float, distractors: int) -> tuple:
-    tiles = tuple(tuple(row) for row in m.tiles)
-    return (m.tile_size, tiles, tuple(m.objects), render.px_per_tile, robot_height, distractors)
-
-
 class Scene:
-    """One map's pybullet world and its camera renderer."""
+    """One map's pybullet world and its camera renderer; `load_map` puts another map in its place."""
 
     def __init__(self, m: Map, render: RenderParams, camera: CameraParams, width: int,
                  height: int, robot_height: float = 0.12, lens: Lens | None = None,
                  distractors: int = 0):
         """`lens`: a distorting lens (None: pinhole); `distractors`: bodies kept for
-        domain randomisation to place off the road (built once, parked when unused)."""
+        domain randomisation to place off the road (parked when unused)."""
         if isinstance(render.px_per_tile, bool) or not isinstance(render.px_per_tile, int) \
                 or render.px_per_tile < 1:
             raise ValueError(f"render.px_per_tile: must be a positive integer, got {render.px_per_tile!r}")
-        self.map, self.params, self.camera = m, render, camera
+        self.params, self.camera = render, camera
         self.width, self.height = width, height
         self.backend = resolve_backend(render.backend, render.fallback)
+        check_ground_texture(m, render.px_per_tile)
         self.client = SharedClient.get(self.backend == "egl")
-        self._key = _scene_key(m, render, robot_height, int(distractors))
-        built = _Parked.take(self._key)
-        if built is None:
-            built = self._build(robot_height, int(distractors))
-        else:
-            SharedClient.reuse(built.group, reach=camera.far)
-        self._built = built
-        self.ground, self.ground_id = built.ground, built.ground_id
-        self.object_ids, self.robot_id = built.object_ids, built.robot_id
-        self.distractor_ids = built.distractor_ids
+        self._generation = SharedClient.generation
+        self._held: list[tuple[tuple, int]] = []  # (look, body) of every body this scene holds
+        self._map_bodies: list[tuple[tuple, int]] = []  # the ones that belong to the map
+        self._recoloured: set[int] = set()  # bodies whose colour an appearance changed
+        self._group: BodyGroup = SharedClient.new_group(0.0, 0.0, reach=camera.far)
+        self.robot_id = self._mesh("duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
+        self.distractor_ids = [self._mesh(mesh, rgba, h)
+                               for mesh, rgba, h in (DISTRACTOR_LOOK[k % len(DISTRACTOR_LOOK)]
+                                                     for k in range(int(distractors)))]
         self.lens = lens
         self.appearance: Appearance | None = None
         self._lut: np.ndarray | None = None
         self._base_camera = camera
         self._set_camera(camera)
-        # In the group's own frame: the texture square starts at (x0, y0) whatever the parking place.
-        L, x0, y0 = self.ground.extent, self.ground.x0, self.ground.y0
-        self._ptex_view = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
-        self._ptex_proj = [1 / L, 0, 0, 0, 0, -1 / L, 0, 0, 0, 0, 1, 0, -x0 / L, 1 + y0 / L, 0, 1]
         sky = render.sky_color
         self._sky = None if sky is None else np.array([int(255 * c) for c in sky], np.uint8)
+        self.load_map(m)
+
+    def load_map(self, m: Map) -> None:
+        """Lay this scene out for map `m` in place: the ground's pieces and the objects' bodies
+        come from the process's pool and this scene's own, nothing is built that a free body of
+        the same look can be; the robot, the distractors and the camera stay. The episode's
+        appearance is dropped (the next one is drawn for the new map)."""
+        check_ground_texture(m, self.params.px_per_tile)
+        self.set_appearance(None)
+        ground = ground_texture(m, self.params.px_per_tile, style=self.params.ground)
+        group = self._group
+        group.grow(ground.x0, ground.x0 + ground.extent)
+        spare: dict[tuple, list[int]] = {}
+        for look, body in self._map_bodies:
+            spare.setdefault(look, []).append(body)
+        leaving = set(self._map_bodies)
+        self._held = [held for held in self._held if held not in leaving]
+        self._map_bodies = []
+        px, ts = self.params.px_per_tile, m.tile_size
+        ground_ids = []
+        egl = SharedClient.egl  # part of every look: the plugin draws only bodies made after it
+        for piece in ground_pieces(m, ground):
+            shape = piece_look(piece, px, ts)
+            body = self._take((egl, *shape), spare,
+                              lambda shape=shape: self._body(GroundShapes.shape(shape, ground)))
+            group.place(body, (piece.x, piece.y, 0.0))
+            ground_ids.append(body)
+        object_ids = []
+        for o in m.objects:
+            mesh, scale, rgba = _object_look(o)
+            body = self._take((egl, "mesh", mesh, scale, rgba), spare, lambda mesh=mesh, rgba=rgba, scale=scale:
+                              self._body(self._mesh_shape(mesh, rgba, scale)))
+            group.place(body, (o.x, o.y, 0.0), self.client.getQuaternionFromEuler([0, 0, o.heading]))
+            object_ids.append(body)
+        for look, bodies in spare.items():
+            for body in bodies:
+                group.forget(body)
+                BodyPool.give(look, body)
+        self._held += self._map_bodies
+        self.map, self.ground = m, ground
+        self.ground_ids, self.object_ids = ground_ids, object_ids
+        self._object_rgba = [_object_look(o)[2] for o in m.objects]
+        self._ground_set = np.array(ground_ids, np.int32)
+        # In the projective-texture path the ground's uv is the world position over one tile,
+        # repeated, so every piece shows its texture once per tile (row 0 north, as in the
+        # images); a baked texture spans the whole square [x0, x0 + L] x [y0, y0 + L].
+        L, x0, y0 = (ground.extent, ground.x0, ground.y0) if ground.style == "baked" else (ts, 0.0, 0.0)
+        self._ptex_view = [1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0, 0, 0, 0, 0, 1.0]
+        self._ptex_proj = [1 / L, 0, 0, 0, 0, -1 / L, 0, 0, 0, 0, 1, 0, -x0 / L, 1 + y0 / L, 0, 1]
+
+    def _take(self, look: tuple, spare: dict[tuple, list[int]], make) -> int:
+        """A body of this look for the map: one this scene held for its last map, else the pool's."""
+        own = spare.get(look)
+        body = own.pop() if own else BodyPool.take(look, make)
+        self._map_bodies.append((look, body))
+        return body
+
+    def _body(self, shape: int) -> int:
+        return self.client.createMultiBody(0, -1, shape, basePosition=[FREE_X, 0, PARK_Z])
+
+    def _mesh_shape(self, mesh: str, rgba, scale) -> int:
+        return self.client.createVisualShape(p.GEOM_MESH, fileName=str(MESHES / mesh),
+                                             meshScale=list(scale), rgbaColor=list(rgba))
+
+    def _mesh(self, mesh: str, rgba, h: float) -> int:
+        """A body of the scene's own (robot, distractor), parked under its ground."""
+        scale = (h, h, h)
+        look = (SharedClient.egl, "mesh", mesh, scale, tuple(rgba))
+        body = BodyPool.take(look, lambda: self._body(self._mesh_shape(mesh, rgba, scale)))
+        self._held.append((look, body))
+        self._group.place(body, (0.0, 0.0, -10.0))
+        return body
 
     def _set_camera(self, camera: CameraParams) -> None:
         self.camera = camera
@@ -263,77 +272,12 @@ class Scene:
     @property
     def offset(self) -> float:
         """Where the scene's x = 0 stands in the shared client now (0 while staged)."""
-        return self._built.group.origin
-
-    def _build(self, robot_height: float, distractors: int) -> _Built:
-        m = self.map
-        check_ground_texture(m, self.params.px_per_tile)
-        ground = bake_ground_texture(m, self.params.px_per_tile)
-        group = SharedClient.new_group(ground.x0, ground.x0 + ground.extent, reach=self.camera.far)
-        ground_id = self._build_ground(group, ground)
-        object_ids = [self._add_object(group, o) for o in m.objects]
-        robot_id = self._add_mesh(group, "duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
-        distractor_ids = [self._add_mesh(group, mesh, rgba, h)
-                          for mesh, rgba, h in (DISTRACTOR_LOOK[k % len(DISTRACTOR_LOOK)]
-                                                for k in range(distractors))]
-        rgba = [tuple(self.client.getVisualShapeData(b)[0][7]) for b in object_ids]
-        return _Built(group, ground, ground_id, object_ids, robot_id, distractor_ids, rgba,
-                      SharedClient.generation)
-
-    def _build_ground(self, group: BodyGroup, ground: GroundTexture) -> int:
-        """One quad whose OBJ names its own texture (an MTL with map_Kd).
-
-        Texturing through changeVisualShape(textureUniqueId=...) textured another
-        scene's quad here once several scenes shared the client; a mesh that
-        carries its texture cannot be mixed up. Every ground gets files of its
-        own name (pybullet may cache a texture by file name), deleted once loaded.
-        """
-        c = self.client
-        L = ground.extent
-        folder = Path(SharedClient.files_dir())
-        stem = f"ground_{os.getpid()}_{next(_ground_names)}"
-        # pybullet samples texture row 0 at v = 0 (the quad's south edge) in
-        # both backends, while GroundTexture keeps row 0 north: flip once here.
-        cv2.imwrite(str(folder / f"{stem}.png"),
-                    cv2.cvtColor(np.ascontiguousarray(ground.image[::-1]), cv2.COLOR_RGB2BGR))
-        (folder / f"{stem}.mtl").write_text(
-            f"newmtl ground\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nmap_Kd {stem}.png\n")
-        quad = (MESHES / "quad.obj").read_text()
-        (folder / f"{stem}.obj").write_text(f"mtllib {stem}.mtl\nusemtl ground\n" + quad)
-        vs = c.createVisualShape(p.GEOM_MESH, fileName=str(folder / f"{stem}.obj"), meshScale=[L, L, 1])
-        body = c.createMultiBody(0, -1, vs, basePosition=[0, 0, -10])
-        for suffix in (".png", ".mtl", ".obj"):
-            (folder / f"{stem}{suffix}").unlink(missing_ok=True)
-        group.place(body, (ground.x0, ground.y0, 0.0))
-        return body
-
-    def _add_mesh(self, group: BodyGroup, mesh: str, rgba, h: float, scale=None) -> int:
-        scale = scale or [h, h, h]
-        vs = self.client.createVisualShape(p.GEOM_MESH, fileName=str(MESHES / mesh),
-                                           meshScale=scale, rgbaColor=list(rgba))
-        body = self.client.createMultiBody(0, -1, vs, basePosition=[0, 0, -10])
-        group.place(body, (0.0, 0.0, -10.0))
-        return body
-
-    def _add_object(self, group: BodyGroup, o) -> int:
-        kind = o.base_kind
-        if kind in OBJECT_LOOK:
-            mesh, rgba = OBJECT_LOOK[kind]
-            body = self._add_mesh(group, mesh, rgba, o.height)
-        elif kind in ("floor_tag", "tag"):
-            body = self._add_mesh(group, "block.obj", (0.1, 0.1, 0.1, 1.0), 0.002, [0.08, 0.08, 0.002])
-        else:  # blocks, and kinds the map loader let through as generic boxes
-            fl, fw = o.footprint
-            body = self._add_mesh(group, "block.obj", BLOCK_COLOURS.get(kind, (0.6, 0.6, 0.6, 1.0)),
-                                  o.height, [fl, fw, o.height])
-        q = self.client.getQuaternionFromEuler([0, 0, o.heading])
-        group.place(body, (o.x, o.y, 0.0), q)
-        return body
+        return self._group.origin
 
     def move(self, body: int, x: float, y: float, heading: float, z: float = 0.0) -> None:
         """Put one of this scene's bodies at a pose in the map's frame."""
         q = self.client.getQuaternionFromEuler([0, 0, heading])
-        self._built.group.place(body, (x, y, z), q)
+        self._group.place(body, (x, y, z), q)
 
     def set_appearance(self, a: Appearance | None) -> None:
         """Apply one episode's drawn look (None: the scene's own), on the GPU where pybullet can."""
@@ -342,8 +286,10 @@ class Scene:
         change = self.client.changeVisualShape
         light = np.array(a.light_rgb if a is not None else (1.0, 1.0, 1.0))
         tint = np.array(a.ground_tint if a is not None else (1.0, 1.0, 1.0))
-        change(self.ground_id, -1, rgbaColor=[*(np.clip(light * tint, 0, 1)), 1.0])
-        own = self._built.object_rgba
+        ground_rgba = [*(np.clip(light * tint, 0, 1)), 1.0]
+        for body in self.ground_ids:
+            change(body, -1, rgbaColor=ground_rgba)
+        own = self._object_rgba
         gains = a.object_gain if a is not None else ()
         for k, body in enumerate(self.object_ids):
             gain = np.array(gains[k]) if k < len(gains) else 1.0
@@ -353,7 +299,9 @@ class Scene:
         for k, body in enumerate(self.distractor_ids):
             d = placed[k] if k < len(placed) else None
             if d is None:
-                self._built.group.place(body, (0.0, 0.0, -10.0))
+                self._group.place(body, (0.0, 0.0, -10.0))
+                if a is None:  # its own colour again (the pool keeps bodies by look)
+                    change(body, -1, rgbaColor=list(DISTRACTOR_LOOK[k % len(DISTRACTOR_LOOK)][1]))
                 continue
             self.move(body, d.x, d.y, d.heading)
             change(body, -1, rgbaColor=[*(np.clip(np.array(d.rgba[:3]) * light, 0, 1)), d.rgba[3]])
@@ -364,7 +312,7 @@ class Scene:
     def render_camera(self, x: float, y: float, heading: float) -> np.ndarray:
         """H x W x 3 uint8 RGB image from the robot's camera (through its lens, if any)."""
         c = self.client
-        SharedClient.stage(self._built.group)  # the same pose, the same pixels, in any env
+        SharedClient.stage(self._group)  # the same pose, the same pixels, in any env
         rw, rh = self._render_size
         view = view_matrix(c, x, y, heading, self.camera)
         a = self.appearance
@@ -393,7 +341,7 @@ class Scene:
             g = self.ground
             hom = None if a.texture_noise is None else ground_homography(
                 view, self._proj, rw, rh, g.x0, g.y0, g.extent, a.texture_noise.shape[0])
-            mask = np.asarray(seg, dtype=np.int32).reshape(rh, rw) == self.ground_id
+            mask = np.isin(np.asarray(seg, dtype=np.int32).reshape(rh, rw), self._ground_set)
             recolour_ground(img, mask, self._lut, a.texture_noise, hom)
         if self.lens is not None:
             return self.lens.distort(img)
@@ -405,20 +353,21 @@ class Scene:
         raise TypeError("a Scene holds pybullet bodies and cannot be deep-copied; build a new env")
 
     def close(self) -> None:
-        """Park this scene's bodies for reuse; the shared client (and GL context) stays while in use."""
-        built = getattr(self, "_built", None)
-        if built is not None:
-            self._built = None
-            if built.generation == SharedClient.generation and SharedClient.pid == os.getpid():
-                try:
-                    self._built = built  # a pooled scene must come back with its own look
-                    self.set_appearance(None)
-                    self._built = None
-                    built.group.place(built.robot_id, (0.0, 0.0, -10.0))
-                except p.error:
-                    pass  # the client died under us: nothing to park
-                SharedClient.release(built.group)
-                _Parked.give_back(self._key, built)
+        """Give every body back to the process's pool (out of sight, in its own look) and release
+        the group; the shared client (and GL context) stays for the next scene."""
+        held = getattr(self, "_held", None)
+        if held is None:
+            return
+        self._held = None
+        if self._generation == SharedClient.generation and SharedClient.pid == os.getpid():
+            try:
+                self.set_appearance(None)
+                for look, body in held:
+                    self._group.forget(body)
+                    BodyPool.give(look, body)
+                SharedClient.release(self._group)
+            except p.error:
+                pass  # the client is gone (the server died, or the interpreter is exiting)
         self.client = None
 
     def __del__(self):

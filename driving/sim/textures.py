@@ -1,7 +1,9 @@
-"""Bake a whole map into one ground texture with OpenCV.
+"""Ground textures, painted with OpenCV: one per tile kind and orientation, shared by every map.
 
-One texture on one quad is what makes pybullet's EGL projective-texture path
-fast (one draw call for the ground, no per-tile bodies). Markings follow real
+A map's ground is drawn from a fixed set of small textures (driving/sim/ground.py
+lays them out), never one texture per map: pybullet's EGL plugin frees no texture
+and cannot update one in place (changeTexture reaches only its GUI renderer), so a
+texture per map is memory kept for the life of the process. Markings follow real
 Duckietown tiles (58.5 cm): a solid white line near each outer road edge
 (about 4.8 cm), a dashed yellow centre line (about 2.4 cm), red stop lines
 across the incoming lane at intersections.
@@ -10,7 +12,8 @@ across the incoming lane at intersections.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cache, cached_property
 
 import cv2
 import numpy as np
@@ -36,33 +39,58 @@ STOP_WIDTH = 0.06
 STOP_DEPTH = 0.06
 
 GL_MAX_TEXTURE_SIZE = 16384
-"""Texels per side of the largest texture we bake: OpenGL 4.x's guaranteed minimum of
-GL_MAX_TEXTURE_SIZE and Mesa llvmpipe's actual limit (NVIDIA allows 32768). Past it the EGL
-renderer draws the ground black without an error. TinyRenderer has no such limit; the same
-bound holds for it so that both backends accept the same maps."""
+"""Texels per side of the largest ground square a map may have (its composed image): OpenGL
+4.x's guaranteed minimum of GL_MAX_TEXTURE_SIZE and Mesa llvmpipe's actual limit, so that any
+map's ground can still be uploaded as one texture; both backends accept the same maps."""
 PEAK_BYTES_PER_TEXEL = 24
-"""Bytes per texel while a ground is baked and loaded: the RGB image, the noise, the PNG
-copies, pybullet's decoded and TinyRenderer copies and the GL texture with its mipmaps."""
+"""Bytes per texel of a map's ground square the memory check allows for: its composed RGB
+image (the top-down view) and the copies a video writer makes of it, with room to spare."""
 MARGIN_TILES = 2
-NOISE_ROWS = 1024  # rows of texture given their grain at a time (bounds the float32 copy)
+NOISE_ROWS = 1024  # rows of a baked texture given their grain at a time (bounds the float32 copy)
+GROUND_STYLES = ("tiles", "baked")
+"""How a map's ground is textured. tiles: from one small texture per tile kind and orientation,
+shared by every map, so memory stays flat however many maps a process draws. baked: the whole
+map as one texture with its own grain (the look of runs recorded before tiles, bit for bit); the
+EGL plugin keeps each such texture for the life of the process, so memory grows with every
+distinct map (about 16 bytes a texel)."""
+GRAIN_SEED = 0
+"""Seed of the ground's grain: one field, periodic over a tile, shared by every tile kind."""
+GRAIN_STD = 5.0
+"""Grain amplitude (RGB levels), at a quarter of the texture's resolution."""
 
 
 @dataclass(frozen=True)
 class GroundTexture:
-    image: np.ndarray  # S x S x 3 uint8, RGB; row 0 is the north edge (y = y0 + L)
-    x0: float  # world x of the texture's west edge
-    y0: float  # world y of the texture's south edge
-    extent: float  # L: the texture covers [x0, x0 + L] x [y0, y0 + L]
+    """Where a map's ground square stands, and (on first use) its pixels as one image.
+
+    The camera draws the ground as tile pieces that share one texture per tile kind
+    (driving/sim/ground.py); `image` is the same pixels laid out as one square,
+    for the top-down view, composed only when something reads it.
+    """
+
+    map: Map = field(repr=False, compare=False)
+    px_per_tile: int
+    x0: float  # world x of the square's west edge
+    y0: float  # world y of the square's south edge
+    extent: float  # L: the square covers [x0, x0 + L] x [y0, y0 + L]
+    side: int  # texels per side of `image`
+    margin_tiles: int = MARGIN_TILES
+    style: str = "tiles"
+    """tiles: the tile kinds' shared textures; baked: the whole map painted as one (GROUND_STYLES)."""
 
     @property
     def px_per_m(self) -> float:
-        return self.image.shape[0] / self.extent
+        return self.side / self.extent
+
+    @cached_property
+    def image(self) -> np.ndarray:
+        """S x S x 3 uint8 RGB; row 0 is the north edge (y = y0 + L)."""
+        return compose_ground(self) if self.style == "tiles" else bake_ground_image(self)
 
     def world_to_px(self, xy: np.ndarray) -> np.ndarray:
         xy = np.asarray(xy, dtype=np.float64)
-        s = self.image.shape[0]
-        col = (xy[..., 0] - self.x0) / self.extent * s
-        row = (1.0 - (xy[..., 1] - self.y0) / self.extent) * s
+        col = (xy[..., 0] - self.x0) / self.extent * self.side
+        row = (1.0 - (xy[..., 1] - self.y0) / self.extent) * self.side
         return np.stack([col, row], axis=-1)
 
 
@@ -182,16 +210,21 @@ def check_ground_texture(m: Map, px_per_tile: int, margin_tiles: int = MARGIN_TI
             f"set render.px_per_tile <= {max(fits, 1)}")
 
 
-def bake_ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = MARGIN_TILES,
-                        seed: int = 0) -> GroundTexture:
-    """The map as one square RGB texture, with `margin_tiles` of floor around it."""
+def ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = MARGIN_TILES,
+                   style: str = "tiles") -> GroundTexture:
+    """The map's ground square: the map with `margin_tiles` of floor around it (pixels on demand)."""
+    if style not in GROUND_STYLES:
+        raise ValueError(f"render.ground: {style!r} is not one of {GROUND_STYLES}")
     side_tiles = max(m.width, m.height) + 2 * margin_tiles
-    size = side_tiles * px_per_tile
-    extent = side_tiles * m.tile_size
-    x0 = -margin_tiles * m.tile_size
-    y0 = -margin_tiles * m.tile_size
-    gt = GroundTexture(np.empty((size, size, 3), np.uint8), x0, y0, extent)
-    tex = gt.image
+    return GroundTexture(m, px_per_tile, -margin_tiles * m.tile_size, -margin_tiles * m.tile_size,
+                         side_tiles * m.tile_size, side_tiles * px_per_tile, margin_tiles, style)
+
+
+def bake_ground_image(gt: GroundTexture, seed: int = 0) -> np.ndarray:
+    """The whole map painted as one texture, its grain drawn over the whole square (so no two
+    maps share a texel: memory per map in the EGL plugin, see GROUND_STYLES)."""
+    m, size = gt.map, gt.side
+    tex = np.empty((size, size, 3), np.uint8)
     tex[:] = FLOOR
     colours = {"asphalt": ASPHALT, "grass": GRASS, "floor": FLOOR, "empty": EMPTY,
                "calibration_tile": (200, 200, 200)}
@@ -203,10 +236,8 @@ def bake_ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = MARG
             c0, r0 = gt.world_to_px(np.array([x, y + ts]))
             c1, r1 = gt.world_to_px(np.array([x + ts, y]))
             tex[int(round(r0)):int(round(r1)), int(round(c0)):int(round(c1))] = colour
-    # Grain, so that surfaces are not flat colour (features for the encoder,
-    # optical flow for the robot). Seeded: the same map always looks the same.
     rng = np.random.default_rng(seed)
-    noise = rng.normal(0.0, 5.0, (size // 4, size // 4)).astype(np.float32)
+    noise = rng.normal(0.0, GRAIN_STD, (size // 4, size // 4)).astype(np.float32)
     noise = cv2.resize(noise, (size, size), interpolation=cv2.INTER_LINEAR)
     for r in range(0, size, NOISE_ROWS):  # in slabs: a whole float32 copy is 12 bytes a texel
         slab = tex[r:r + NOISE_ROWS].astype(np.float32) + noise[r:r + NOISE_ROWS, :, None]
@@ -219,4 +250,66 @@ def bake_ground_texture(m: Map, px_per_tile: int = 160, margin_tiles: int = MARG
         else:
             a, b = OPENINGS[tile.kind]
             _paint_road(p, a, b)
-    return gt
+    return tex
+
+
+def tile_look(tile: Tile) -> tuple[str, str]:
+    """(kind, orientation) of the texture a tile is drawn with; kinds without markings look the
+    same in every orientation ("-")."""
+    return (tile.kind, tile.orientation) if tile.drivable else (tile.kind, "-")
+
+
+def _periodic_upsample(low: np.ndarray, size: int) -> np.ndarray:
+    """Bilinear upsampling of a square field to size x size that wraps at its edges (tiles meet
+    without a seam in the grain)."""
+    n = low.shape[0]
+    src = (np.arange(size) + 0.5) * n / size - 0.5
+    i0 = np.floor(src).astype(np.int64)
+    w = (src - i0).astype(np.float32)
+    a, b = i0 % n, (i0 + 1) % n
+    rows = low[a] * (1 - w)[:, None] + low[b] * w[:, None]
+    return rows[:, a] * (1 - w)[None] + rows[:, b] * w[None]
+
+
+@cache
+def _grain(px_per_tile: int) -> np.ndarray:
+    """px x px float32 grain shared by every tile, so that surfaces are not flat colour (features
+    for the encoder, optical flow for the robot). Seeded: every map looks the same way."""
+    rng = np.random.default_rng(GRAIN_SEED)
+    low = rng.normal(0.0, GRAIN_STD, (max(1, px_per_tile // 4),) * 2).astype(np.float32)
+    return _periodic_upsample(low, px_per_tile)
+
+
+@cache
+def tile_texture(kind: str, orientation: str, px_per_tile: int) -> np.ndarray:
+    """One tile's texture, px x px x 3 uint8 RGB, row 0 north: its colour, the grain, its markings.
+    Read-only (cached: one copy per process)."""
+    tile = Tile(0, 0, kind, orientation if orientation != "-" else "E")
+    colours = {"asphalt": ASPHALT, "grass": GRASS, "floor": FLOOR, "empty": EMPTY,
+               "calibration_tile": (200, 200, 200)}
+    tex = np.empty((px_per_tile, px_per_tile, 3), np.uint8)
+    tex[:] = ASPHALT if tile.drivable else colours[tile.kind]
+    tex[:] = np.clip(tex.astype(np.float32) + _grain(px_per_tile)[..., None], 0, 255).astype(np.uint8)
+    if tile.drivable:
+        one = Map(kind, 1.0, [[tile]])
+        p = _Painter(tex, ground_texture(one, px_per_tile, 0), one, tile)
+        if tile.kind in INTERSECTIONS:
+            _paint_intersection(p, tile.kind)
+        else:
+            a, b = OPENINGS[tile.kind]
+            _paint_road(p, a, b)
+    tex.flags.writeable = False
+    return tex
+
+
+def compose_ground(gt: GroundTexture) -> np.ndarray:
+    """The ground square as one image: the tiles' textures where the map is, floor around it."""
+    m, px = gt.map, gt.px_per_tile
+    n = gt.side // px
+    image = np.tile(tile_texture("floor", "-", px), (n, n, 1))
+    top = n - gt.margin_tiles - m.height  # tile rows of floor north of the map
+    for row in m.tiles:
+        for tile in row:
+            r, c = (top + tile.j) * px, (gt.margin_tiles + tile.i) * px
+            image[r:r + px, c:c + px] = tile_texture(*tile_look(tile), px)
+    return image
