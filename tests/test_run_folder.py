@@ -5,6 +5,10 @@ from __future__ import annotations
 
 import json
 import logging
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 import torch
@@ -15,6 +19,7 @@ from driving.files import JsonlError, read_jsonl
 from driving.training.logger import Logger
 
 NO_WANDB = {"wandb": False}
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def write_run(run_dir, steps, kinds=("train", "eval")):
@@ -102,6 +107,80 @@ def test_a_resume_with_nothing_to_cut_leaves_the_files_byte_identical(tmp_path):
     Logger(tmp_path, NO_WANDB, resume_step=200).close()
     after = {kind: (tmp_path / f"{kind}.jsonl").stat().st_mtime_ns for kind in ("train", "eval")}
     assert before == after
+
+
+def test_a_resume_refuses_a_record_whose_step_is_not_a_number_naming_file_and_line(tmp_path):
+    write_run(tmp_path, [100, 200])
+    train = tmp_path / "train.jsonl"
+    lines = train.read_text().splitlines()
+    train.write_text("\n".join([lines[0], '{"step": "abc"}', lines[1]]) + "\n")
+    with pytest.raises(JsonlError, match=r"train\.jsonl, line 2: 'step' is 'abc'"):
+        Logger(tmp_path, NO_WANDB, resume_step=200)
+
+
+def test_an_eval_record_after_the_checkpoints_last_evaluation_is_dropped(tmp_path):
+    # An evaluation at the checkpoint's own step, written after that checkpoint was saved.
+    write_run(tmp_path, [100, 200])
+    Logger(tmp_path, NO_WANDB, resume_step=200, resume_eval_step=100).close()
+    assert steps_in(tmp_path / "train.jsonl") == [100, 200]
+    assert steps_in(tmp_path / "eval.jsonl") == [100]
+
+
+def test_a_full_disk_while_logging_names_the_records_file_and_the_free_space(tmp_path):
+    import errno
+
+    from driving.files import WriteError
+
+    class FullFile:
+        name = str(tmp_path / "train.jsonl")
+
+        def write(self, text):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        def close(self):
+            pass
+
+    logger = Logger(tmp_path, NO_WANDB)
+    logger._files["train"].close()
+    logger._files["train"] = FullFile()
+    with pytest.raises(WriteError, match=r"cannot write .*train\.jsonl: No space left on device "
+                                         r"\(.* free on its file system\)"):
+        logger.log("train", {"episode_return": 1.0}, 10)
+    logger.close()
+
+
+def test_a_new_run_moves_all_of_the_old_one_aside(tmp_path):
+    """Records, results.json, Hydra's train.log and .hydra/, the wandb and tensorboard folders:
+    compare_runs must find the old run whole in previous/, with its own seed."""
+    run_dir = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "scripts" / "train.py"), "env=pendulum", "obs=vector",
+           "algo=td3", "logger=none", "train.progress=false", "train.num_threads=1",
+           "env.max_episode_steps=20", "train.total_steps=40", "train.start_steps=20",
+           "algo.batch_size=8", "algo.vector_hidden=[16,16]", "eval.every=40", "eval.episodes=1",
+           "eval.final_episodes=1", "eval.video=false", "replay.capacity=100",
+           f"hydra.run.dir={run_dir}"]
+    env = {**os.environ, "WANDB_MODE": "disabled", "OMP_NUM_THREADS": "1"}
+    subprocess.run([*cmd, "seed=7"], check=True, env=env, cwd=tmp_path, capture_output=True,
+                   timeout=300)
+    for folder in ("wandb/offline-run-1", "tensorboard"):  # as logger=offline/tensorboard leave
+        (run_dir / folder).mkdir(parents=True)
+        (run_dir / folder / "events").write_text("the old run's")
+    old = {name: (run_dir / name).read_bytes() for name in
+           ("train.jsonl", "eval.jsonl", "results.json", "train.log", ".hydra/overrides.yaml")}
+    assert b"seed=7" in old[".hydra/overrides.yaml"] and b"checkpoint at step 40" in old["train.log"]
+    subprocess.run([*cmd, "seed=8"], check=True, env=env, cwd=tmp_path, capture_output=True,
+                   timeout=300)
+    [previous] = (run_dir / "previous").iterdir()
+    for name, content in old.items():
+        assert (previous / name).read_bytes() == content, name
+    assert (previous / "wandb" / "offline-run-1" / "events").exists()
+    assert (previous / "tensorboard" / "events").exists()
+    assert (previous / "checkpoints" / "latest.pt").exists()
+    assert not (run_dir / "wandb").exists() and not (run_dir / "tensorboard").exists()
+    assert b"seed=8" in (run_dir / ".hydra" / "overrides.yaml").read_bytes()
+    new_log = (run_dir / "train.log").read_text()
+    assert "checkpoint at step 40" in new_log and old["train.log"].decode() not in new_log
+    assert (run_dir / "results.json").read_bytes() != old["results.json"]
 
 
 # -- checkpoints -------------------------------------------------------------------------

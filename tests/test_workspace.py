@@ -78,7 +78,8 @@ PIXELS = (f"env.id={DUMMY_ID}", "obs=pixels", "env.max_episode_steps=40", "algo.
 
 
 def test_pixels_train_checkpoint_resume(tmp_path):
-    ws = Workspace(config(*PIXELS, "train.total_steps=100", "eval.video=true"), run_dir=tmp_path)
+    ws = Workspace(config(*PIXELS, "train.total_steps=100", "eval.video=true",
+                          "eval.final_episodes=0"), run_dir=tmp_path)
     assert ws.config["algo"]["obs_kind"] == "pixels"
     assert ws.train() == pytest.approx(read(tmp_path / "eval.jsonl")[-1]["episode_return"])
     train_rows, eval_rows = read(tmp_path / "train.jsonl"), read(tmp_path / "eval.jsonl")
@@ -380,3 +381,90 @@ def test_two_runs_in_one_process_each_get_their_render_threads(tmp_path, monkeyp
     second = Workspace(config("train.render_threads=null"), run_dir=tmp_path / "b")
     assert "LP_NUM_THREADS" not in os.environ  # not the first run's 3
     second.close()
+
+
+# -- the end of a run and what a resume makes of it ------------------------------------------
+# The issue's case: total_steps not a multiple of eval.every, so the run's last evaluation
+# (at 500) comes from finish(), after the loop's checkpoint at 500.
+END = ("algo=ddpg", "algo.batch_size=16", "algo.vector_hidden=[32,32]", "train.start_steps=50",
+       "eval.every=200", "eval.episodes=1", "eval.final_episodes=1", "eval.video=false",
+       "checkpoint.every=100", "train.total_steps=500", "env.max_episode_steps=50")
+
+
+def _eval_steps(run_dir: Path) -> list[int]:
+    return [r["step"] for r in read(run_dir / "eval.jsonl")]
+
+
+def _contents(run_dir: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(run_dir)): p.read_bytes() for p in sorted(run_dir.rglob("*"))
+            if p.is_file()}
+
+
+def test_a_resume_of_a_finished_run_says_so_and_changes_nothing(tmp_path, caplog):
+    Workspace(config(*END), run_dir=tmp_path).train()
+    assert _eval_steps(tmp_path) == [200, 400, 500]
+    assert (tmp_path / "results.json").exists()
+    before = _contents(tmp_path)
+    with caplog.at_level("WARNING"):
+        Workspace(config(*END, "train.resume=true"), run_dir=tmp_path).train()
+    assert "finished at step 500" in caplog.text and "nothing to do" in caplog.text
+    assert _contents(tmp_path) == before  # records, checkpoints, results: byte for byte
+
+
+@pytest.mark.parametrize("killed_in", ["final_evaluation", "save_after_last_evaluation"])
+def test_a_run_killed_at_its_end_repeats_no_record_when_resumed(tmp_path, monkeypatch, killed_in):
+    class Killed(BaseException):
+        pass
+
+    evaluate, save = Workspace.evaluate, Workspace.save
+
+    def dies_in_final_evaluation(self, episodes=None, final=False):
+        if final:
+            raise Killed
+        return evaluate(self, episodes, final)
+
+    def dies_saving_the_last_evaluation(self, path=None, quiet=False):
+        if path is None and self.step == 500 and self.last_eval_step == 500:
+            raise Killed
+        return save(self, path, quiet)
+
+    monkeypatch.setattr(Workspace, "evaluate" if killed_in == "final_evaluation" else "save",
+                        dies_in_final_evaluation if killed_in == "final_evaluation"
+                        else dies_saving_the_last_evaluation)
+    with pytest.raises(Killed):
+        Workspace(config(*END), run_dir=tmp_path).train()
+    assert not (tmp_path / "run.lock").exists()  # an error closes the run folder too
+    monkeypatch.undo()
+    Workspace(config(*END, "train.resume=true"), run_dir=tmp_path).train()
+    assert _eval_steps(tmp_path) == [200, 400, 500]
+    assert (tmp_path / "results.json").exists()
+    assert torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)["finished"]
+
+
+def test_after_a_fallback_to_latest_prev_the_next_save_keeps_that_good_checkpoint(tmp_path):
+    from driving import checkpoint as ckpt
+
+    Workspace(config(*END, "train.total_steps=200", "eval.final_episodes=0"),
+              run_dir=tmp_path).train()
+    latest = tmp_path / "checkpoints" / "latest.pt"
+    good = ckpt.load(ckpt.previous_path(latest))["step"]
+    latest.write_bytes(b"torn" + latest.read_bytes()[4:])  # corrupt: load_latest falls back
+    ws = Workspace(config(*END, "train.total_steps=300", "train.resume=true",
+                          "eval.final_episodes=0"), run_dir=tmp_path)
+    try:
+        assert ws.step == good
+        ws.save()
+        assert ckpt.load(ckpt.previous_path(latest))["step"] == good  # still the good one
+        assert ckpt.load(latest)["step"] == good
+    finally:
+        ws.close()
+
+
+def test_orphan_temporaries_of_a_killed_save_are_removed_at_start(tmp_path):
+    folder = tmp_path / "checkpoints"
+    folder.mkdir()
+    orphan = folder / ".replay.pt.ab12cd34.tmp"
+    orphan.write_bytes(b"half a replay buffer")
+    ws = Workspace(config(*END, "train.resume=true"), run_dir=tmp_path)
+    ws.close()
+    assert list(tmp_path.rglob("*.tmp")) == []  # removed, not moved aside with the folder

@@ -17,6 +17,16 @@ exploration noise follows `train.exploration` (constant at algo.exploration_nois
 unless a final value is set) and `train.curriculum` calls a method of every env
 with the run's progress. `train.resume=true` continues from checkpoints/latest.pt;
 the episodes in flight at the checkpoint are lost (training goes on with new ones).
+
+One writer per run folder: `run.lock` (files.FolderLock) is taken before anything in
+it is moved, trimmed or cleaned, and a second writer is refused naming the holder's
+PID. SIGTERM and SIGINT finish the current step, save a checkpoint (the replay too
+with replay.save=true), close the logs and exit with 128 + the signal; in a submitit
+job its preemption signal does the same and then lets submitit requeue the job, and
+the requeued job (the same scheduler job id, saved in the checkpoint) resumes its own
+run without train.resume=true. The end of a run is saved too: the last evaluation,
+then the final one (results.json) and a checkpoint marked finished, so a resume
+repeats no record, and a resume of a finished run says so and changes nothing.
 """
 
 from __future__ import annotations
@@ -25,8 +35,11 @@ import logging
 import math
 import os
 import random
+import signal
+import threading
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -39,12 +52,25 @@ from tqdm.contrib.logging import logging_redirect_tqdm
 
 from driving import checkpoint
 from driving.agents.networks import obs_kind
-from driving.files import atomic_write, file_sha256, write_text
+from driving.files import (
+    FolderLock,
+    FolderLockedError,
+    atomic_write,
+    file_sha256,
+    remove_dead_process_folders,
+    remove_orphan_temporaries,
+    write_text,
+)
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
-from driving.training.jobenv import set_for_job
-from driving.training.logger import Logger
+from driving.training.jobenv import StopSignals, job_id, set_for_job
+from driving.training.logger import (
+    Logger,
+    keep_config_copy,
+    move_history_aside,
+    restore_config_copy,
+)
 from driving.training.metrics import EVAL_SEED_OFFSET, metrics_for
 from driving.training.replay import VectorReplay
 from driving.training.rollout import evaluate
@@ -52,11 +78,29 @@ from driving.training.video import VideoRecorder
 
 log = logging.getLogger(__name__)
 
+LOCK_FILE = "run.lock"
+# driving.sim.client's folder of generated meshes and textures (in the temp dir), one per
+# process; removed here once its process is gone where its name carries that PID.
+SCENE_FOLDER_PREFIX = "duckdrive_scene_"
+
 
 def _hydra_run_dir() -> Path:
     from hydra.core.hydra_config import HydraConfig
 
     return Path(HydraConfig.get().runtime.output_dir)
+
+
+def _hydra_config_subdir(run_dir: Path) -> str | None:
+    """Where Hydra wrote this job's config in `run_dir` (.hydra); None where no Hydra job
+    runs in that folder."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return None
+    hydra = HydraConfig.get()
+    if hydra.output_subdir is None or Path(hydra.runtime.output_dir).resolve() != run_dir.resolve():
+        return None
+    return str(hydra.output_subdir)
 
 
 def set_global_state(seed: int, num_threads: int, flush_denormal: bool = True) -> None:
@@ -96,6 +140,31 @@ class Workspace:
         self.checkpoint_path = self.run_dir / "checkpoints" / "latest.pt"
         self.best_path = self.run_dir / "checkpoints" / "best.pt"
         self.replay_path = self.run_dir / "checkpoints" / "replay.pt"
+        self.config_subdir = _hydra_config_subdir(self.run_dir)
+        self.logger = self.envs = self.eval_env = None
+        self.lock = FolderLock(self.run_dir, LOCK_FILE)
+        try:
+            self.lock.acquire()
+        except FolderLockedError:
+            # Hydra overwrote the holder's .hydra/ before this job began: put its copy back.
+            restore_config_copy(self.run_dir, self.config_subdir)
+            raise
+        try:
+            self._build(cfg)
+        except BaseException:
+            self.close()
+            raise
+
+    def _build(self, cfg: DictConfig) -> None:
+        # Left by processes killed mid-write or before their cleanup; the lock says no live
+        # process of ours writes here now.
+        for folder in (self.run_dir, self.checkpoint_path.parent, self.run_dir / "videos"):
+            remove_orphan_temporaries(folder)
+        remove_dead_process_folders(SCENE_FOLDER_PREFIX)
+        self.job_id = job_id()
+        state = self._state_to_resume(bool(cfg.train.resume))
+        if state is None:  # a new run: first of all, before this run logs a line
+            move_history_aside(self.run_dir, self.config_subdir)
         if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
             raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
         set_global_state(cfg.seed, cfg.train.num_threads, cfg.train.get("flush_denormal", True))
@@ -104,8 +173,9 @@ class Workspace:
                     str(int(cfg.train.render_threads)) if cfg.train.render_threads else None)
 
         t = cfg.train
-        self.envs = Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed, t.overlap,
-                              t.asynchronous)
+        self.envs = _without_stop_signals(
+            lambda: Collector(cfg.env, cfg.get("reward"), cfg.obs, t.num_envs, cfg.seed,
+                              t.overlap, t.asynchronous))
         eval_env_cfg = OmegaConf.merge(cfg.env, {"kwargs": cfg.eval.env_kwargs or {}})
         if cfg.eval.max_episode_steps is not None:
             eval_env_cfg.max_episode_steps = int(cfg.eval.max_episode_steps)
@@ -147,16 +217,30 @@ class Workspace:
         # and warmup_wall_s the loop's wall clock to the end of the warm-up.
         self.timing = {"env_s": 0.0, "update_s": 0.0, "warmup_env_s": 0.0, "warmup_wall_s": 0.0}
         self.last_eval, self.best_score = math.nan, -math.inf
-        self.last_eval_step = self.last_save_step = -1
+        self.last_eval_step = -1
+        self.finished = False  # the final evaluation is done and saved (see finish)
+        # What latest.pt holds now, as (step, last_eval_step, finished): a save that would
+        # write the same is skipped. None: latest.pt is unknown or unreadable.
+        self._saved: tuple[int, int, bool] | None = None
+        self._replay_saved_step = -1
+        # latest.pt is bad and the resume came from latest.prev.pt: the next save replaces
+        # latest.pt without making it the previous version (which would lose the good one).
+        self._latest_is_bad = False
         resume_step = None
-        if t.resume:
-            if checkpoint.has_checkpoint(self.checkpoint_path):
-                self.load()
-                resume_step = self.step
-            else:
-                log.warning("train.resume=true but %s does not exist: starting afresh",
-                            self.checkpoint_path)
-        self.logger = Logger(self.run_dir, cfg.logger, self.config, resume_step=resume_step)
+        if state is not None:
+            self.load(*state)
+            resume_step = self.step
+        self.nothing_to_do = self.finished and self.step >= int(t.total_steps)
+        self.finished = self.nothing_to_do  # a larger train.total_steps: it goes on, unfinished
+        if self.nothing_to_do:
+            # Hydra rewrote .hydra/ for this job; the run it would continue ended already.
+            restore_config_copy(self.run_dir, self.config_subdir)
+            self.video = VideoRecorder(None)
+            return
+        self.logger = Logger(self.run_dir, cfg.logger, self.config, resume_step=resume_step,
+                             resume_eval_step=self.last_eval_step if state is not None else None,
+                             config_subdir=self.config_subdir, move_aside=False)
+        keep_config_copy(self.run_dir, self.config_subdir)
         # After the resume's config check (a resume with another encoder is refused before it
         # touches the run's copy) and after the Logger moved an older run's history, its copy
         # included, aside.
@@ -165,9 +249,54 @@ class Workspace:
         self.video = VideoRecorder(self.run_dir / "videos" if cfg.eval.video else None,
                                    fps=cfg.eval.video_fps, max_frames=cfg.eval.video_max_frames)
 
+    def _state_to_resume(self, resume: bool) -> tuple[dict[str, Any], Path] | None:
+        """latest.pt's payload and the file it came from, where this job continues the run:
+        train.resume=true, or a requeued scheduler job (the id latest.pt was saved by)."""
+        if not checkpoint.has_checkpoint(self.checkpoint_path):
+            if resume:
+                log.warning("train.resume=true but %s does not exist: starting afresh",
+                            self.checkpoint_path)
+            return None
+        if resume:
+            return checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
+        if self.job_id is None:
+            return None
+        try:
+            state, path = checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
+        except checkpoint.CheckpointError as err:
+            log.warning("%s: starting afresh", err)
+            return None
+        if state.get("job_id") != self.job_id:
+            return None
+        log.warning("job %s was requeued: resuming its own run from %s", self.job_id, path)
+        return state, path
+
     # -- the loop -------------------------------------------------------------------------
     def train(self) -> float:
-        """Train to train.total_steps (all envs' steps); return the last evaluation's criterion."""
+        """Train to train.total_steps (all envs' steps); return the last evaluation's criterion.
+
+        A SIGTERM or SIGINT stops it after the step in flight with a checkpoint, and exits
+        (SystemExit 128 + the signal) once the run folder is closed."""
+        if self.nothing_to_do:
+            log.warning("%s finished at step %d (its final evaluation is results.json): "
+                        "nothing to do, nothing changed (raise train.total_steps to train on)",
+                        self.run_dir, self.step)
+            self.close()
+            return self.last_eval
+        with StopSignals() as stop:
+            try:
+                self._loop(stop)
+                self.envs.close()  # the evaluations ahead need only eval_env
+                if stop.signum is None:
+                    self.finish(stop)
+                elif self._saved != self._state_key():
+                    self.save()
+            finally:
+                self.close()
+            stop.exit()
+        return self.last_eval
+
+    def _loop(self, stop: StopSignals) -> None:
         cfg, t = self.cfg, self._train
         n, total = int(t.num_envs), int(t.total_steps)
         eval_every, checkpoint_every = int(cfg.eval.every), int(cfg.checkpoint.every)
@@ -218,8 +347,8 @@ class Workspace:
                 if self._crossed(checkpoint_every):
                     self.save()
                 bar.update(n)
-        self.envs.close()
-        return self.finish()
+                if stop.signum is not None:
+                    break
 
     def _crossed(self, every: int) -> bool:
         """True on the step that reaches a multiple of `every` (num_envs steps at a time)."""
@@ -316,15 +445,21 @@ class Workspace:
             write_text(self.run_dir / "results.json", _json({"summary": summary, "episodes": records}))
         return summary
 
-    def finish(self) -> float:
-        """The last evaluation and checkpoint, the final evaluation (eval.final_episodes)."""
+    def finish(self, stop: StopSignals | None = None) -> float:
+        """The end of the run, each part saved before the next: the last evaluation and a
+        checkpoint after it, then the final evaluation (eval.final_episodes, results.json)
+        and a checkpoint marked finished. A stop asked for before the final evaluation
+        leaves it to the resume."""
         if self.last_eval_step != self.step:
             self.evaluate()
-        if self.last_save_step != self.step:
+        if self._saved != self._state_key():
             self.save()
+        if stop is not None and stop.signum is not None:
+            return self.last_eval
         if int(self.cfg.eval.final_episodes or 0) > 0:
             self.evaluate(int(self.cfg.eval.final_episodes), final=True)
-        self.close()
+        self.finished = True
+        self.save()
         return self.last_eval
 
     # -- checkpoints ----------------------------------------------------------------------
@@ -341,21 +476,28 @@ class Workspace:
             "action_space_rng": self.envs.action_space.np_random.bit_generator.state,
             "warmup_rng": self.warmup_rng.bit_generator.state,
             "config": self.config,
+            "finished": self.finished,
+            "job_id": self.job_id,  # a requeued job resumes the checkpoints it saved
         }
+        latest = path is None
         path = checkpoint.save(path or self.checkpoint_path, payload,
-                               keep_previous=path is None)
-        if path == self.checkpoint_path:
-            self.last_save_step = self.step
-            if self.cfg.replay.save:
+                               keep_previous=latest and not self._latest_is_bad)
+        if latest:
+            self._saved, self._latest_is_bad = self._state_key(), False
+            if self.cfg.replay.save and self._replay_saved_step != self.step:
                 # The step says which checkpoint the buffer belongs to (see load).
                 checkpoint.save(self.replay_path, {**self.replay.state_dict(), "step": self.step},
                                 keep_previous=False)
+                self._replay_saved_step = self.step
         if not quiet:
             log.info("checkpoint at step %d: %s", self.step, path)
         return path
 
-    def load(self) -> None:
-        state, path = checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
+    def _state_key(self) -> tuple[int, int, bool]:
+        return self.step, self.last_eval_step, self.finished
+
+    def load(self, state: dict[str, Any], path: Path) -> None:
+        """Continue from `state`, the payload of checkpoint `path` (latest.pt or its fallback)."""
         # Every section: the seed, the warm-up, exploration and replay settings shape the run
         # as much as the weights do; what may change is checkpoint.RESUMABLE_KEYS, and a
         # setting added since the checkpoint was written may be absent from it if this run
@@ -385,6 +527,9 @@ class Workspace:
             self.envs.action_space.np_random.bit_generator.state = state["action_space_rng"]
             if "warmup_rng" in state:  # checkpoints before it was saved draw the warm-up afresh
                 self.warmup_rng.bit_generator.state = state["warmup_rng"]
+            self.finished = bool(state.get("finished", False))
+        self._latest_is_bad = path != self.checkpoint_path
+        self._saved = None if self._latest_is_bad else self._state_key()
         if self.replay_path.exists():
             replay = checkpoint.load(self.replay_path)
             saved_step = replay.get("step")
@@ -395,6 +540,8 @@ class Workspace:
                             self.step)
             with checkpoint.naming(self.replay_path):
                 self.replay.load_state_dict(replay)
+            if saved_step is not None and int(saved_step) == self.step:
+                self._replay_saved_step = self.step
             log.info("resumed replay buffer: %d transitions", len(self.replay))
         else:
             log.warning("resuming without a saved replay buffer (%s does not exist; "
@@ -418,9 +565,29 @@ class Workspace:
             return -math.inf
 
     def close(self) -> None:
-        self.logger.close()
-        self.envs.close()
-        self.eval_env.close()
+        """Close the logs and envs, then let go of the run folder (idempotent)."""
+        try:
+            for part in ("logger", "envs", "eval_env"):
+                if getattr(self, part, None) is not None:
+                    getattr(self, part).close()
+                    setattr(self, part, None)
+        finally:
+            self.lock.release()
+
+
+def _without_stop_signals(build: Callable[[], Any]) -> Any:
+    """build() with SIGINT and SIGTERM ignored, so that the env workers it spawns inherit
+    that: a Ctrl-C reaches the whole process group and SLURM signals every process of a job,
+    and a worker killed mid-step would fail the step the loop is finishing. The workers end
+    when the loop closes them, or when their pipe to it breaks."""
+    if threading.current_thread() is not threading.main_thread():
+        return build()
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return build()
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 _CHECKPOINT_KEYS = ("agent", "step", "episode", "last_eval", "best_score", "last_eval_step", "rng",
