@@ -122,6 +122,8 @@ def test_a_grid_over_the_side_limit_is_refused_before_its_rows_are_read():
 
 @pytest.mark.parametrize("text, needle", [
     (b"tiles: [[!!int grass]]", b"line 2"),
+    (b"tiles: [[!!bool grass]]", b"line 2"),
+    (b"tile_size: !!float ''\n" + ROAD.encode(), b"line 1"),
     (b"tile_size: !!float wide\n" + ROAD.encode(), b"line 1"),
     (b"start_tile: !!timestamp grass\n" + (HEADER + ROAD).encode(), b"line 1"),
     (b"start_tile: !!timestamp 2020-13-45\n" + (HEADER + ROAD).encode(), b"line 1"),

@@ -557,8 +557,9 @@ class _MapLoader(yaml.SafeLoader):
 
 def _readable(construct: Any) -> Any:
     """A SafeLoader constructor whose errors on a bad value (`!!int grass` is a ValueError,
-    `!!timestamp grass` an AttributeError) are ConstructorErrors pointing at the node."""
-    caught = (ValueError, TypeError, AttributeError, OverflowError)
+    `!!timestamp grass` an AttributeError, `!!bool grass` a KeyError, `!!float ''` an
+    IndexError) are ConstructorErrors pointing at the node."""
+    caught = (ValueError, TypeError, AttributeError, LookupError, ArithmeticError)
 
     def explain(node: yaml.Node, e: Exception) -> yaml.constructor.ConstructorError:
         return yaml.constructor.ConstructorError(
