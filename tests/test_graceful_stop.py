@@ -134,3 +134,23 @@ def test_a_submitit_preemption_saves_requeues_and_resumes(tmp_path):
     assert [r["step"] for r in read_jsonl(run_dir / "eval.jsonl")] == [150, 300, TOTAL]
     state = checkpoint.load(run_dir / "checkpoints" / "latest.pt")
     assert state["step"] == TOTAL and state["finished"]
+
+
+def test_ctrl_c_to_the_whole_process_group_with_env_workers_still_saves(tmp_path):
+    # A terminal's Ctrl-C (and SLURM's signal to a job) reaches the spawned env workers too:
+    # they must leave the stop to the loop, which needs them to finish its step.
+    run_dir = tmp_path / "run"
+    proc = subprocess.Popen(_command(f"train.total_steps={TOTAL}", "train.num_envs=2",
+                                     "train.overlap=true", f"hydra.run.dir={run_dir}"),
+                            cwd=tmp_path, env=_env(), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 180
+    while _last_step(run_dir / "train.jsonl") < 100:
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()[-3000:]
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGINT, err[-3000:]
+    assert "Traceback" not in err, err[-3000:]
+    state = checkpoint.load(run_dir / "checkpoints" / "latest.pt")
+    assert 100 < state["step"] < TOTAL

@@ -468,3 +468,22 @@ def test_orphan_temporaries_of_a_killed_save_are_removed_at_start(tmp_path):
     ws = Workspace(config(*END, "train.resume=true"), run_dir=tmp_path)
     ws.close()
     assert list(tmp_path.rglob("*.tmp")) == []  # removed, not moved aside with the folder
+
+
+def test_spawned_env_workers_leave_sigint_and_sigterm_to_the_loop(tmp_path):
+    # A Ctrl-C reaches the whole process group: a worker killed mid-step would fail the step
+    # the loop finishes before it saves. The loop closes its workers itself.
+    import signal
+
+    ws = Workspace(config("train.num_envs=2", "train.overlap=true", "eval.video=false"),
+                   run_dir=tmp_path)
+    try:
+        for process in ws.envs.vector.processes:
+            status = Path(f"/proc/{process.pid}/status").read_text()
+            ignored = int(next(line for line in status.splitlines()
+                               if line.startswith("SigIgn:")).split()[1], 16)
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                assert ignored & (1 << (signum - 1)), (process.pid, signum)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back here
+    finally:
+        ws.close()

@@ -161,12 +161,12 @@ class Workspace:
         for folder in (self.run_dir, self.checkpoint_path.parent, self.run_dir / "videos"):
             remove_orphan_temporaries(folder)
         remove_dead_process_folders(SCENE_FOLDER_PREFIX)
+        if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
+            raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
         self.job_id = job_id()
         state = self._state_to_resume(bool(cfg.train.resume))
         if state is None:  # a new run: first of all, before this run logs a line
             move_history_aside(self.run_dir, self.config_subdir)
-        if str(cfg.device).startswith("cuda") and not torch.cuda.is_available():
-            raise RuntimeError(f"device={cfg.device} but torch sees no CUDA device")
         set_global_state(cfg.seed, cfg.train.num_threads, cfg.train.get("flush_denormal", True))
         # before any EGL context exists; spawned workers inherit it
         set_for_job("LP_NUM_THREADS",
@@ -242,8 +242,8 @@ class Workspace:
                              config_subdir=self.config_subdir, move_aside=False)
         keep_config_copy(self.run_dir, self.config_subdir)
         # After the resume's config check (a resume with another encoder is refused before it
-        # touches the run's copy) and after the Logger moved an older run's history, its copy
-        # included, aside.
+        # touches the run's copy) and after an older run's history, its copy included, moved
+        # aside (in _build).
         if cfg.obs.kind == "encoded":
             copy_autoencoder(cfg.obs.checkpoint, self.run_dir, self.config["obs"]["sha256"])
         self.video = VideoRecorder(self.run_dir / "videos" if cfg.eval.video else None,
