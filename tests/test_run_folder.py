@@ -165,6 +165,7 @@ def test_a_new_run_moves_all_of_the_old_one_aside(tmp_path):
     for folder in ("wandb/offline-run-1", "tensorboard"):  # as logger=offline/tensorboard leave
         (run_dir / folder).mkdir(parents=True)
         (run_dir / folder / "events").write_text("the old run's")
+    (run_dir / "report_eval_own.json").write_text("{}")  # the results report's cache
     old = {name: (run_dir / name).read_bytes() for name in
            ("train.jsonl", "eval.jsonl", "results.json", "train.log", ".hydra/overrides.yaml")}
     assert b"seed=7" in old[".hydra/overrides.yaml"] and b"checkpoint at step 40" in old["train.log"]
@@ -175,6 +176,7 @@ def test_a_new_run_moves_all_of_the_old_one_aside(tmp_path):
         assert (previous / name).read_bytes() == content, name
     assert (previous / "wandb" / "offline-run-1" / "events").exists()
     assert (previous / "tensorboard" / "events").exists()
+    assert (previous / "report_eval_own.json").exists()
     assert (previous / "checkpoints" / "latest.pt").exists()
     assert not (run_dir / "wandb").exists() and not (run_dir / "tensorboard").exists()
     assert b"seed=8" in (run_dir / ".hydra" / "overrides.yaml").read_bytes()

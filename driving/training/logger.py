@@ -20,7 +20,8 @@ A run folder holds one history, never two mixed:
   `previous/<YYYYmmdd-HHMMSS>/`, with a warning, and starts empty. What moves
   is `HISTORY` (the records, results.json, the wandb run and its id, tensorboard
   events, `checkpoints/`, `videos/`, an encoded run's `autoencoder.pt`, Hydra's
-  train.log and any other log file this process writes in the folder) and the
+  train.log and any other log file this process writes in the folder, the results
+  report's cached evaluations `report_eval_*.json`) and the
   old run's own Hydra config: Hydra overwrites `.hydra/` before the run starts,
   so each run keeps a copy of it (`CONFIG_COPY`), which moves aside as
   `previous/<time>/.hydra/`. An old checkpoint left in place would become the
@@ -58,6 +59,9 @@ CONFIG_COPY = ".hydra_run"
 HISTORY = ("train.jsonl", "eval.jsonl", "results.json", "wandb_id.txt", "wandb", "tensorboard",
            "checkpoints", "videos", "autoencoder.pt", "train.log", "recon", "probe.json",
            CONFIG_COPY)
+# ... and files by pattern: the results report's evaluations of the run's best.pt
+# (driving/analysis/results.py), cached in the run folder.
+HISTORY_PATTERNS = ("report_eval_*.json",)
 
 
 def _clean(value: Any) -> Any:
@@ -91,7 +95,9 @@ def move_history_aside(run_dir: str | os.PathLike, config_subdir: str | None = N
     """
     run_dir = Path(run_dir)
     handlers = _log_files_in(run_dir)
-    names = list(dict.fromkeys([*HISTORY, *(Path(h.baseFilename).name for h in handlers)]))
+    names = list(dict.fromkeys([*HISTORY, *(Path(h.baseFilename).name for h in handlers),
+                                *(p.name for pattern in HISTORY_PATTERNS
+                                  for p in sorted(run_dir.glob(pattern)))]))
     found = [name for name in names if _holds_something(run_dir / name)]
     if not found:
         return None
