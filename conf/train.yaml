@@ -1,4 +1,7 @@
-# python scripts/train.py algo=td3 obs=pixels reward=lane
+# duckdrive train            (the state recipe: TD3 on the lane pose, large_loop, reward=driving)
+# duckdrive train +recipe=encoded obs.checkpoint=AE/checkpoints/best.pt   (embeddings)
+# duckdrive train +recipe=pixels_drq                                       (raw pixels, DrQ CNN)
+# duckdrive train +experiment=paper_td3_modified                           (the paper's settings)
 # Each run writes into its Hydra run folder (see driving/training/workspace.py).
 # Every field is typed and documented in driving/training/schema.py; this file
 # sets only what differs from the schema's defaults.
@@ -7,8 +10,8 @@
 defaults:
   - train_schema
   - algo: td3
-  - obs: pixels
-  - reward: lane
+  - obs: state
+  - reward: driving
   - env: lane_following
   - logger: offline
   # --multirun fans out through joblib by default (parallel local jobs, one
@@ -20,7 +23,9 @@ seed: 0
 # cpu or cuda[:N]; the agent's networks and updates run there.
 device: cpu
 
-# replay.capacity comes with the algo (10,000 baseline, 100,000 modified).
+# The env config's evaluation episode length where it has one (lane: 1000 steps), else the env's.
+eval:
+  max_episode_steps: ${oc.select:env.eval_max_episode_steps,null}
 hydra:
   run:
     dir: outputs/train/${now:%Y-%m-%d}/${now:%H-%M-%S}

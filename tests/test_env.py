@@ -57,7 +57,7 @@ def test_same_seed_same_rollout():
 
 
 def test_time_limit_truncates_at_500():
-    e = gym.make(ENV_ID, map="loop")
+    e = gym.make(ENV_ID, map="loop", wheel_low=0.0)  # wheels at 0 stand still
     e.reset(seed=0)
     still = np.zeros(2, np.float32)
     for k in range(500):  # noqa: B007 - read after the loop
@@ -70,7 +70,7 @@ def test_time_limit_truncates_at_500():
 
 
 def test_off_road_terminates():
-    e = gym.make(ENV_ID, map="straight")
+    e = gym.make(ENV_ID, map="straight", reward="lane")  # the paper's: -1000 replaces the step
     m = e.unwrapped.map
     x, y = m.tile_center(1, 4)
     e.reset(seed=0, options={"pose": (x, y, 0.0)})  # facing east, towards the grass
@@ -283,3 +283,55 @@ def test_a_fixed_start_is_the_evaluation_start_too(env, caplog):
     with caplog.at_level("INFO", logger="driving.envs.lane_following"):
         gym.make(ENV_ID, map="zigzag", observation="state").close()
     assert "start_tile [1, 6]" in caplog.text
+
+
+def test_check_env_passes_with_its_render_check():
+    """render_modes lists only what can open here: no "human" on a headless machine, so
+    gymnasium's check_env renders every listed mode without skipping."""
+    e = gym.make(ENV_ID, map="loop")
+    check_env(e.unwrapped)
+    e.close()
+
+
+def test_a_forked_async_vector_env_fails_clearly_instead_of_hanging():
+    import subprocess
+    import sys
+
+    code = ("import gymnasium as gym, driving.envs\n"
+            "v = gym.make_vec('duckdrive/LaneFollowing-v0', 2, vectorization_mode='async')\n"
+            "v.reset(seed=0)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0
+    assert "renderer cannot start in a fork" in proc.stderr and "context': 'spawn'" in proc.stderr
+
+
+@pytest.mark.parametrize("kwargs,field", [
+    ({"start_lateral": -1}, "env.start_lateral"),
+    ({"start_angle_deg": float("nan")}, "env.start_angle_deg"),
+    ({"camera": {"fov_y_deg": 0}}, "env.camera.fov_y_deg"),
+    ({"camera": {"fov_y_deg": 400}}, "env.camera.fov_y_deg"),
+    ({"obs_width": 100000}, "env.obs_height/obs_width"),
+])
+def test_impossible_kwargs_fail_naming_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        gym.make(ENV_ID, map="loop", **kwargs)
+
+
+def test_step_after_close_says_so():
+    e = gym.make(ENV_ID, map="loop")
+    e.reset(seed=0)
+    e.close()
+    with pytest.raises(RuntimeError, match="step\\(\\) after close\\(\\)"):
+        e.unwrapped.step(np.array([0.5, 0.5], np.float32))
+
+
+def test_defaults_are_the_recipes_task_and_the_paper_one_kwarg_set_away():
+    from driving.envs.lane_following import PAPER_TASK
+
+    e = gym.make(ENV_ID)
+    assert e.action_space.low.tolist() == [0.25, 0.25] and e.action_space.high.tolist() == [0.75, 0.75]
+    assert "driving" in repr(e.unwrapped.reward) or "lane_speed" in repr(e.unwrapped.reward)
+    e.close()
+    paper = gym.make(ENV_ID, **PAPER_TASK)
+    assert paper.action_space.low.tolist() == [0.0, 0.0] and paper.action_space.high.tolist() == [1.0, 1.0]
+    paper.close()

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CONF = str(ROOT / "conf")
 PRESETS = ["paper_ddpg_baseline", "paper_ddpg_modified", "paper_ddpg_encoded", "paper_td3_modified",
            "paper_td3_tile_penalty"]
-TINY = ["train.total_steps=24", "train.start_steps=16", "eval.every=24", "eval.episodes=1",
+TINY = ["obs=pixels", "train.total_steps=24", "train.start_steps=16", "eval.every=24", "eval.episodes=1",
         "eval.video=false", "env.max_episode_steps=12", "algo.batch_size=4", "obs.height=60",
         "obs.width=80", "logger=none", "train.progress=false", "checkpoint.every=24"]
 

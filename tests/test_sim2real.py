@@ -214,6 +214,7 @@ def _crossing_duckie(static: bool) -> object:
 @pytest.mark.parametrize("moving", [True, False])
 def test_a_moving_duckie_blocks_the_lane_and_a_collision_ends_the_episode(moving):
     e = gym.make(ENV_ID, map=_crossing_duckie(static=not moving), start_pose=[LANE_X, 1.2, math.pi / 2],
+                 wheel_low=0.0, wheel_high=1.0,  # wheels at 0 wait for the duckie
                  movers={"duckie_pause_s": [5.0, 5.0]})
     env = e.unwrapped
     e.reset(seed=0)
@@ -262,8 +263,10 @@ def test_optional_objects_are_skipped_unless_asked_for():
 
 # -- config ----------------------------------------------------------------------------------
 def test_the_configs_knobs_are_off_and_the_held_out_set_builds():
+    from driving.training.schema import lane_env_node
+
     cfg = yaml.safe_load(CONF.read_text())
-    kwargs = cfg["kwargs"]
+    kwargs = lane_env_node()["kwargs"]  # what conf/env/lane_following.yaml composes to
     e = gym.make(ENV_ID, **kwargs)
     obs, _ = e.reset(seed=0)
     e.close()

@@ -13,6 +13,8 @@ env:
   kwargs:
     map: large_loop
     action_mode: wheels
+    wheel_low: 0.0              # the paper's torques: forward-only wheels in [0, 1]
+    wheel_high: 1.0
 replay:
   capacity: 100000
 train:

@@ -12,6 +12,8 @@ env:
   kwargs:
     map: large_loop
     action_mode: wheels
+    wheel_low: 0.0              # the paper's torques: forward-only wheels in [0, 1]
+    wheel_high: 1.0
 algo:
   shared_encoder: true
   bf16: auto            # bf16 autocast where the CPU or GPU runs it natively (AMX, AVX512-BF16)

@@ -8,11 +8,9 @@ defaults:
   - override /obs: encoded
   - _self_
 
-# 3-step returns and a lane-distance weight of 15 (the state recipe's is 3): the two levers
-# that brought the encoded agents under 2 cm of mean |lateral| in 3 of 3 seeds (1.5-1.8 cm,
-# laps in 20 of 20 episodes each; beta 3: 2.2-3.6 cm, beta 6: 2.2-3.1, beta 10: 1.5-2.1;
-# docs/results/learning). Before 2026-12-15 this recipe had n_step 1 and beta 3:
-# `replay.n_step=1 reward.beta=3` restores it.
+# 3-step returns and a lane-distance weight of 15 (the state recipe's is 3): with them the
+# encoded agents drove under 2 cm of mean |lateral| in 3 of 3 seeds and lapped in 20 of 20
+# episodes each (docs/results/learning).
 replay:
   n_step: 3
 reward:

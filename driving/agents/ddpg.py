@@ -86,7 +86,7 @@ class DDPGAgent:
                  critic_lr: float = 1e-3, tau: float = 0.005, discount: float = 0.99,
                  exploration_noise: float = 0.1, policy_noise: float = 0.0,
                  noise_clip: float = 0.5, policy_delay: int = 1, batch_size: int = 64,
-                 shared_encoder: bool = False, dropout: float = 0.0,
+                 shared_encoder: bool = False, dropout: float = 0.5,
                  modified_critic: bool = False, action_hidden: int = 64, bf16: bool | str = False,
                  channels_last: bool = False, vector_hidden: list[int] | None = None,
                  layer_norm: bool = False, augment_shift: int = 0, preact_penalty: float = 0.0):

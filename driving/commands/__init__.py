@@ -6,6 +6,8 @@ two take the same Hydra overrides and flags. A module keeps its script's name be
 Hydra names the job (and the run's `<job>.log`) after the task function's module.
 """
 
+import driving.training.schema  # noqa: F401,E402  (registers the typed schema and the env defaults)
+
 CONFIG_PATH = "pkg://duckdrive_conf"
 """conf/, as the package pyproject.toml maps it onto: the checkout's folder under an
 editable install, the copy inside the wheel otherwise; the same path from any cwd."""

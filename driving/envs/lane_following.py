@@ -58,16 +58,56 @@ NAVIGATION_ONLY = ("goal_distance", "prev_goal_distance", "goal_angle", "reached
 LANE_INFO = tuple(f.name for f in fields(StepState) if f.name not in NAVIGATION_ONLY)
 """The StepState fields the lane world's info carries (the navigation fields do not apply)."""
 SAFETY_RAD_MULT = 1.8  # gym-duckietown's safety-circle multiplier
+DEFAULT_REWARD = "driving"
+"""The reward when none is given: the recipe's (rewards.progress.driving_reward)."""
+MAX_OBS_SIDE = 2048
+"""Largest observation side in pixels (the native camera is 640 x 480)."""
+WHEEL_RANGE = (0.25, 0.75)
+"""action_mode=wheels: the wheel commands' range when wheel_low/wheel_high are not given. A speed
+floor: with wheels in [0, 1] behind a tanh, "stop" is the saturated corner, and one wheel at 1
+with the other at 0 turns 3.4x faster than the tightest curve needs."""
+PAPER_TASK = {"wheel_low": 0.0, "wheel_high": 1.0, "reward": "lane"}
+"""The paper's task, one kwarg set away: `gym.make("duckdrive/LaneFollowing-v0", **PAPER_TASK)`
+(torques in [0, 1] and equation 1's reward with its -1000 ending)."""
+
+
+_scenes_built = 0
+"""LaneFollowingEnv scenes this process has built (EGL contexts and pybullet clients live on)."""
+_forked_from_a_scene = False
+
+
+def _after_fork_in_child() -> None:
+    global _forked_from_a_scene
+    _forked_from_a_scene = _forked_from_a_scene or _scenes_built > 0
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
+def _wheel_range(low: float | None, high: float | None) -> tuple[float, float]:
+    return (WHEEL_RANGE[0] if low is None else float(low),
+            WHEEL_RANGE[1] if high is None else float(high))
+
+
+def _can_open_window() -> bool:
+    """render_mode="human" is offered only where an OpenCV window can open: a display, and an
+    OpenCV built with a GUI (opencv-python-headless has none)."""
+    if not os.environ.get("DISPLAY"):
+        return False
+    info = cv2.getBuildInformation()
+    gui = next((line for line in info.splitlines() if line.strip().startswith("GUI:")), "")
+    return bool(gui) and "NONE" not in gui.upper()
 
 
 class LaneFollowingEnv(gym.Env):
     """Follow the right lane of a Duckietown-style map from the forward camera."""
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array", *(["human"] if _can_open_window() else [])],
+                "render_fps": 30}
 
     def __init__(
         self,
-        map: str | Map = "loop",  # noqa: A002 - the field's name in configs
+        map: str | Map = "large_loop",  # noqa: A002 - the field's name in configs
         map_strict: bool = False,
         reward: Any = None,
         reward_kwargs: dict | None = None,
@@ -75,8 +115,8 @@ class LaneFollowingEnv(gym.Env):
         obs_height: int = 120,
         obs_width: int = 160,
         action_mode: str = "wheels",
-        wheel_low: float = 0.0,
-        wheel_high: float = 1.0,
+        wheel_low: float | None = None,
+        wheel_high: float | None = None,
         max_omega: float = 6.0,
         symmetric_actions: bool = False,
         dt: float = 1.0 / 30.0,
@@ -97,11 +137,15 @@ class LaneFollowingEnv(gym.Env):
         super().__init__()
         self._check_arguments(action_mode, wheel_low, wheel_high, frame_skip, observation,
                               render_mode, dt, obs_height, obs_width)
+        for name, value, top in (("start_lateral", start_lateral, 0.2),
+                                 ("start_angle_deg", start_angle_deg, 90.0)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 <= value <= top):
+                raise ValueError(f"env.{name}: need a number in [0, {top}], got {value!r}")
         m = map if isinstance(map, Map) else load_map(map, strict=map_strict)
         # A map's `optional` objects are there only when asked for (duckietown-world's meaning).
         self.map = m if optional_objects else replace(m, objects=[o for o in m.objects if not o.optional])
         self.geometry = geometry(self.map)
-        self.reward = make_reward(reward, reward_kwargs, default="lane", world="lane")
+        self.reward = make_reward(reward, reward_kwargs, default=DEFAULT_REWARD, world="lane")
         self.observation = observation
         self.render_mode = render_mode
         self.action_mode = action_mode
@@ -128,6 +172,17 @@ class LaneFollowingEnv(gym.Env):
                            symmetric_actions)
         # Videos play at simulated speed: one env step lasts dt * frame_skip.
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / (self.dt * self.frame_skip)))}
+        if _forked_from_a_scene:
+            # A forked child inherits the parent's EGL state, and a new context in it hangs
+            # (gym.make_vec(..., "async") forks by default after building one env itself).
+            raise RuntimeError(
+                "LaneFollowingEnv: this process was forked from one that had built a "
+                "LaneFollowingEnv, and its renderer cannot start in a fork (it would hang). Start "
+                "vector workers with spawn: gym.make_vec(id, n, vectorization_mode='async', "
+                "vector_kwargs={'context': 'spawn'}), AsyncVectorEnv(fns, context='spawn'), or "
+                "driving.training.factory.make_vector_env")
+        global _scenes_built
+        _scenes_built += 1
         self.scene = Scene(self.map, self.render_params, self.camera, obs_width, obs_height,
                            lens=self.lens,
                            distractors=self.randomize.distractors if self.randomize.enabled else 0)
@@ -146,6 +201,9 @@ class LaneFollowingEnv(gym.Env):
         camera = dict(camera or {})
         lens = params_from(LensParams, camera.pop("lens", None), "env.camera.lens")
         self.camera = params_from(CameraParams, camera, "env.camera")
+        if not (math.isfinite(self.camera.fov_y_deg) and 1.0 <= self.camera.fov_y_deg <= 170.0):
+            raise ValueError(f"env.camera.fov_y_deg: need a field of view in [1, 170] degrees, got "
+                             f"{self.camera.fov_y_deg}")
         self.lens = None if lens.model == "pinhole" else Lens(lens, obs_width, obs_height)
         self.randomize = params_from(RandomizeParams, randomize, "env.randomize")
         self.actuator = Actuator(params_from(ActuationParams, actuation, "env.actuation"),
@@ -160,26 +218,28 @@ class LaneFollowingEnv(gym.Env):
         """Bad arguments fail here, before any world is built, naming the field."""
         if action_mode not in ACTION_MODES:
             raise ValueError(f"env.action_mode: {action_mode!r} is not one of {ACTION_MODES}")
-        if not (-1.0 <= wheel_low < wheel_high <= 1.0):
-            raise ValueError(f"env.wheel_low/wheel_high: need -1 <= low < high <= 1, got {wheel_low}, {wheel_high}")
-        if action_mode != "wheels" and (wheel_low, wheel_high) != (0.0, 1.0):
+        if action_mode != "wheels" and (wheel_low, wheel_high) != (None, None):
             raise ValueError(f"env.wheel_low/wheel_high ({wheel_low}, {wheel_high}) bound the wheel "
                              f"commands of action_mode=wheels; action_mode={action_mode} commands "
                              "(v, steering) and would ignore them (a speed floor would silently go)")
+        low, high = _wheel_range(wheel_low, wheel_high)
+        if not (-1.0 <= low < high <= 1.0):
+            raise ValueError(f"env.wheel_low/wheel_high: need -1 <= low < high <= 1, got {low}, {high}")
         if frame_skip < 1:
             raise ValueError(f"env.frame_skip: must be >= 1, got {frame_skip}")
         if observation not in OBSERVATIONS:
             raise ValueError(f"env.observation: {observation!r} is not one of {OBSERVATIONS}")
-        if render_mode == "human" and not os.environ.get("DISPLAY"):
-            raise ValueError("render_mode='human' needs a display (an OpenCV window) and DISPLAY is not "
-                             "set: this machine is headless. Use render_mode='rgb_array' (env.render() "
-                             "returns camera | top-down) and scripts/render_video.py for videos")
+        if render_mode == "human" and "human" not in self.metadata["render_modes"]:
+            raise ValueError("render_mode='human' needs a display and an OpenCV with a GUI (DISPLAY "
+                             "set, opencv-python rather than opencv-python-headless): this machine "
+                             "has neither. Use render_mode='rgb_array' (env.render() returns camera | "
+                             "top-down) and `duckdrive render` for videos")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"env.dt: must be a positive number of seconds, got {dt}")
-        if int(obs_height) < 8 or int(obs_width) < 8:
-            raise ValueError(f"env.obs_height/obs_width: need at least 8 x 8 pixels, got "
+        if not (8 <= int(obs_height) <= MAX_OBS_SIDE and 8 <= int(obs_width) <= MAX_OBS_SIDE):
+            raise ValueError(f"env.obs_height/obs_width: need 8 to {MAX_OBS_SIDE} pixels a side, got "
                              f"{obs_height} x {obs_width}")
 
     def _build_spaces(self, observation, obs_height, obs_width, action_mode, wheel_low, wheel_high,
@@ -192,6 +252,7 @@ class LaneFollowingEnv(gym.Env):
         # The robot's own command range; symmetric_actions=true exposes [-1, 1] on both
         # axes instead (what SB3 and tanh policies expect) and maps it onto this range.
         if action_mode == "wheels":
+            wheel_low, wheel_high = _wheel_range(wheel_low, wheel_high)
             self.command_low = np.array([wheel_low, wheel_low], np.float32)
             self.command_high = np.array([wheel_high, wheel_high], np.float32)
         else:
@@ -334,6 +395,8 @@ class LaneFollowingEnv(gym.Env):
         return (v - half) / self.robot.max_wheel_speed, (v + half) / self.robot.max_wheel_speed
 
     def step(self, action):
+        if getattr(self, "scene", None) is None:
+            raise RuntimeError("LaneFollowingEnv: step() after close(); make a new env")
         if self._last is None:
             raise RuntimeError("LaneFollowingEnv: step() before reset()")
         action = checked_action(action, self.action_space.low, self.action_space.high)

@@ -9,6 +9,8 @@ ConfigStore; the entry points and tests import it before composing.
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,7 +50,7 @@ class CurriculumConfig:
 
 @dataclass
 class TrainConfig:
-    total_steps: int = 100_000
+    total_steps: int = 30_000
     """Environment steps in all (all envs together)."""
     start_steps: int = 1000
     """Uniform random actions (and no updates) for the first steps."""
@@ -87,26 +89,28 @@ class TrainConfig:
 class EvalConfig:
     every: int = 5000
     """Evaluate every this many environment steps (and at the end)."""
-    episodes: int = 5
+    episodes: int = 10
     """Episodes per evaluation, without exploration noise."""
-    final_episodes: int = 0
+    final_episodes: int = 20
     """Episodes of a final evaluation after training, into results.json (0: none)."""
-    seed: int | None = None
-    """Seed of the evaluation starts (lane poses, navigation scenarios); null: the run's seed + 10,000."""
+    seed: int | None = 1_000_000
+    """Seed of the evaluation starts (lane poses, navigation scenarios), the same for every run
+    and seed so that rows compare; null: the run's seed + 10,000."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Env kwargs the evaluation env overrides (e.g. no curriculum)."""
     max_episode_steps: int | None = None
-    """Episode limit of the evaluation env; null: the env's (lane: 500 steps, which at the speed
-    floor's 0.9 m/s is about one lap of large_loop, so a lap needs a longer evaluation)."""
+    """Episode limit of the evaluation env; null: the env's. conf/train.yaml sets it to the env
+    config's `eval_max_episode_steps` where one has it (lane: 1000 steps, 33 s: room for a lap of
+    large_loop, 14.2 m, from any start at the speed floor's 0.9 m/s)."""
     criterion: str | None = None
     """The evaluation summary key best.pt maximises; null: the env's own (lane following:
     clean_net_lane_distance_m, the lane metres of episodes that did not terminate counted in the
-    start's direction of travel, so circles score nothing (before 2026-12-18:
-    clean_lane_distance_m, which counts them); centred_lane_distance_m also weighs each metre by
+    start's direction of travel, so circles score nothing; centred_lane_distance_m also weighs each metre by
     how near the lane centre it was driven; navigation: reached_goal; other envs:
     episode_return). The run's config saves the criterion it resolved to."""
-    video: bool = True
-    """An mp4 of the first episode of each evaluation, in videos/."""
+    video: bool = False
+    """An mp4 of the first episode of each evaluation, in videos/ (off by default: rendering it
+    costs as much as the evaluation; `duckdrive render checkpoint=RUN` draws one afterwards)."""
     video_fps: int = 30
     """Frames per second of the videos."""
     video_max_frames: int = 1000
@@ -115,7 +119,7 @@ class EvalConfig:
 
 @dataclass
 class CheckpointConfig:
-    every: int = 10_000
+    every: int = 5000
     """Write checkpoints/latest.pt every this many environment steps (and at the end)."""
 
 
@@ -125,8 +129,22 @@ class ReplayConfig:
     """Slots (frames) of the replay, shared out among the envs."""
     n_step: int = 1
     """Returns over this many steps (r_t + g r_t+1 + ... + g^n Q), cut at episode ends; 1: one-step TD."""
-    save: bool = False
-    """Also write checkpoints/replay.pt (large for pixels: about 5.8 GB at 100,000 frames of 120 x 160)."""
+    save: bool = True
+    """Also write checkpoints/replay.pt, so that train.resume=true continues the run it stopped (a
+    raw-CNN run resumed with an empty replay fell from 40 % laps to none). Only the filled part is
+    written: 19 MB at 10,000 embeddings, about 0.6 GB at 10,000 pixel frames of 120 x 160."""
+
+
+def _agent_defaults() -> dict[str, Any]:
+    from driving.agents.ddpg import DDPGAgent
+
+    return {p.name: p.default for p in inspect.signature(DDPGAgent.__init__).parameters.values()
+            if p.default is not inspect.Parameter.empty}
+
+
+_AGENT = _agent_defaults()
+"""The agent constructor's defaults: the one source of AlgoConfig's (a run built by Hydra and an
+agent built in Python get the same networks)."""
 
 
 @dataclass
@@ -141,50 +159,50 @@ class AlgoConfig:
     """Filled in by the workspace from the env."""
     action_high: Any = MISSING
     """Filled in by the workspace from the env."""
-    device: str = "cpu"
+    device: str = _AGENT['device']
     """Where the networks live and update."""
-    actor_lr: float = 1e-4
+    actor_lr: float = _AGENT['actor_lr']
     """Adam learning rate of the actor."""
-    critic_lr: float = 1e-3
+    critic_lr: float = _AGENT['critic_lr']
     """Adam learning rate of the critic (and a shared encoder)."""
-    tau: float = 0.005
+    tau: float = _AGENT['tau']
     """Polyak rate of the target networks."""
-    discount: float = 0.99
+    discount: float = _AGENT['discount']
     """The TD discount."""
-    exploration_noise: float = 0.1
+    exploration_noise: float = _AGENT['exploration_noise']
     """Std of the Gaussian exploration noise, in normalised action units (the schedule's start)."""
-    batch_size: int = 64
+    batch_size: int = _AGENT['batch_size']
     """Transitions per update."""
-    shared_encoder: bool = False
+    shared_encoder: bool = _AGENT['shared_encoder']
     """One CNN for actor and critic (the critic trains it); false: the paper's separate CNNs."""
-    dropout: float = 0.5
+    dropout: float = _AGENT['dropout']
     """Dropout between the CNN and the heads (pixels only)."""
-    modified_critic: bool = False
+    modified_critic: bool = _AGENT['modified_critic']
     """The paper's modified critic: a fully connected layer on the action."""
-    action_hidden: int = 64
+    action_hidden: int = _AGENT['action_hidden']
     """Width of that action layer."""
-    vector_hidden: list[int] | None = None
+    vector_hidden: list[int] | None = _AGENT['vector_hidden']
     """MLP widths for vector observations (null: the paper's 400-300)."""
-    layer_norm: bool = False
+    layer_norm: bool = _AGENT['layer_norm']
     """LayerNorm + tanh on the features before the MLPs (DrQ-v2's trunk): on vector observations,
     or on the CNN's flat output for pixels."""
-    augment_shift: int = 0
+    augment_shift: int = _AGENT['augment_shift']
     """DrQ random-shift augmentation of image observations in every update: each frame shifted
     by up to this many pixels per axis, edges replicated (DrQ-v2: 4 at 84 x 84); 0: none."""
-    preact_penalty: float = 0.0
+    preact_penalty: float = _AGENT['preact_penalty']
     """Weight of the actor's mean squared pre-tanh output added to its loss: keeps it off the
     tanh's flat corners (a saturated actor gets no gradient from the critic); 0: none."""
-    bf16: Any = False
+    bf16: Any = _AGENT['bf16']
     """bf16 autocast: true, false, or auto (on where the device runs bf16 natively: a GPU, or a
     CPU with AMX or AVX512-BF16; elsewhere it is emulated and several times slower)."""
-    channels_last: bool = False
+    channels_last: bool = _AGENT['channels_last']
     """channels_last convolutions."""
-    # Neutral defaults (plain DDPG); algo/td3.yaml sets TD3's 0.2 / 0.5 / 2.
-    policy_noise: float = 0.0
+    # Plain DDPG's; algo/td3.yaml sets TD3's 0.2 / 0.5 / 2.
+    policy_noise: float = _AGENT['policy_noise']
     """TD3: std of the target policy smoothing noise (0: none, DDPG)."""
-    noise_clip: float = 0.5
+    noise_clip: float = _AGENT['noise_clip']
     """TD3: clip of that noise."""
-    policy_delay: int = 1
+    policy_delay: int = _AGENT['policy_delay']
     """TD3: critic updates per actor and target update (1: every update, DDPG)."""
 
 
@@ -206,6 +224,45 @@ class RunSchema:
 
 
 ConfigStore.instance().store(name="train_schema", node=RunSchema)
+
+
+ENV_FROM_OBS = ("obs_height", "obs_width", "observation")
+"""Lane env kwargs that the obs node sets (driving.training.factory.make_env), not the env node."""
+
+
+def lane_env_node() -> dict[str, Any]:
+    """duckdrive/LaneFollowing-v0's config node with every kwarg at the env's own default (its
+    constructor's signature and its parameter dataclasses): the one source of those values.
+    conf/env/lane_following.yaml extends it (`lane_following_defaults`) with only what differs,
+    and the keys are there so that the command line can override any of them."""
+    from driving.envs import ENVS
+    from driving.envs.actuation import ActuationParams
+    from driving.envs.lane_following import LaneFollowingEnv
+    from driving.envs.movers import MoverParams
+    from driving.envs.randomization import RandomizeParams
+    from driving.sim.camera import CameraParams
+    from driving.sim.lens import LensParams
+    from driving.sim.robot import RobotParams
+    from driving.sim.scene import RenderParams
+
+    nested = {"render": RenderParams, "camera": CameraParams, "robot": RobotParams,
+              "randomize": RandomizeParams, "actuation": ActuationParams, "movers": MoverParams}
+    kwargs: dict[str, Any] = {}
+    for p in inspect.signature(LaneFollowingEnv.__init__).parameters.values():
+        if p.name in ("self", "reward", "reward_kwargs", "render_mode", *ENV_FROM_OBS):
+            continue
+        if p.name in nested:
+            node = dataclasses.asdict(nested[p.name]())
+            if p.name == "camera":
+                node["lens"] = dataclasses.asdict(LensParams())
+            kwargs[p.name] = node
+        else:
+            kwargs[p.name] = p.default
+    env_id = "duckdrive/LaneFollowing-v0"
+    return {"id": env_id, "max_episode_steps": ENVS[env_id][1], "kwargs": kwargs}
+
+
+ConfigStore.instance().store(group="env", name="lane_following_defaults", node=lane_env_node())
 
 
 def defaults() -> dict[str, Any]:
