@@ -28,6 +28,17 @@ shape is of its split. `generate_map(seed)` is a pure function of its arguments,
 "test:1000007" names one map everywhere; `MapSpec(split, width, height, ...).draw(rng)`
 draws a seed of its split from a numpy Generator and returns the loaded Map (one per env
 reset).
+
+Measured by hand on this 2-core CPU beside other jobs (load 4-8), the PD expert
+(LaneFollowingController(speed=0.7), state observation, 2 seeded starts a map, episodes of
+2.5 loop lengths): on 120 loop maps (train seeds 0-59, test seeds 1,000,000-1,000,059) 240
+of 240 episodes lap, none collides or leaves the road, mean |lateral| at most 1.1 cm; on 60
+junction maps (the same seeds, intersections=True) none of 120 collides or leaves the road
+and all drive over two loop lengths in the lane's direction, while 91 count a lap by
+training/metrics.py (the others keep to a sub-loop that misses the start tile). A draw
+(generate and load) took 2 ms for a train loop, 7 ms for a test loop (a quarter of the
+shapes are test's, so test redraws about four times), 9 and 25 ms with junctions; lanes.py's
+geometry of the drawn map 2-5 ms more.
 """
 
 from __future__ import annotations
