@@ -15,7 +15,7 @@ EXTRAS ?= dev
 STAMP := $(VENV)/.installed
 INSTALL_KEY := $(VENV)/.install-key
 
-.PHONY: install test drive lint benchmark clean FORCE
+.PHONY: install test drive agent encoded lint benchmark clean FORCE
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -35,6 +35,30 @@ install: $(STAMP)
 
 drive: install
 	WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/python scripts/drive.py
+
+# A driving agent from nothing on 2 CPU cores: TD3 on the lane pose (the default run, 10,000
+# steps), its 20 seeded evaluation episodes and an mp4/GIF of the best checkpoint.
+SEED ?= 0
+AGENT ?= outputs/agent/seed$(SEED)
+DUCK := WANDB_MODE=$${WANDB_MODE:-offline} $(BIN)/duckdrive
+agent: install
+	$(DUCK) train seed=$(SEED) train.total_steps=10000 train.resume=true hydra.run.dir=$(AGENT)/td3
+	$(DUCK) evaluate run=$(AGENT)/td3 episodes=20 out=$(AGENT)/eval
+	$(DUCK) render checkpoint=$(AGENT)/td3 episodes=1 out=$(AGENT)/video
+
+# The encoded headline row from nothing: 20,000 frames (30 % expert segments), the autoencoder
+# (3 epochs), TD3 on its frozen 480-dim embeddings, 20 seeded evaluation episodes, a video.
+# Every stage resumes: collection at its first missing shard, pretraining is skipped once it
+# wrote probe.json (a stopped pretraining starts over), training continues its latest.pt.
+ENCODED ?= outputs/encoded/seed$(SEED)
+encoded: install
+	$(DUCK) collect collect.out_dir=$(ENCODED)/frames seed=$(SEED)
+	test -f $(ENCODED)/autoencoder/probe.json || $(DUCK) pretrain seed=$(SEED) \
+	    pretrain.data_dir=$(ENCODED)/frames hydra.run.dir=$(ENCODED)/autoencoder
+	$(DUCK) train +recipe=encoded seed=$(SEED) train.resume=true hydra.run.dir=$(ENCODED)/td3 \
+	    obs.checkpoint=$(ENCODED)/autoencoder/checkpoints/best.pt
+	$(DUCK) evaluate run=$(ENCODED)/td3 episodes=20 out=$(ENCODED)/eval
+	$(DUCK) render checkpoint=$(ENCODED)/td3 episodes=1 out=$(ENCODED)/video
 
 test: install
 	WANDB_MODE=disabled $(BIN)/python -m pytest -q

@@ -1,7 +1,9 @@
-# python scripts/pretrain_autoencoder.py pretrain.data_dir=DATA/frames
-# The paper's autoencoder pretraining (seed 003, section 4.2): MSE, Adam at 2e-4,
-# 15 epochs. The best checkpoint (lowest validation MSE) is
-# <run dir>/checkpoints/best.pt: pass it as obs.checkpoint to scripts/train.py obs=encoded.
+# duckdrive pretrain pretrain.data_dir=DATA/frames
+# Autoencoder pretraining as behind the encoded result: MSE, Adam at 1e-3, 3 epochs of the
+# collection preset's 20,000 frames (the paper, seed 003 section 4.2: 2e-4 and 15 epochs of
+# 50,000, about 6 h here: `pretrain.lr=2e-4 pretrain.epochs=15`). The best checkpoint (lowest
+# validation MSE) is <run dir>/checkpoints/best.pt: pass it as obs.checkpoint to
+# `duckdrive train +recipe=encoded`.
 defaults:
   - logger: offline
   - _self_
@@ -18,17 +20,20 @@ pretrain:
   max_val_frames: null
   # Table 2's encoder channels (3 -> 8 -> 16 -> 16 -> 32 -> 32).
   channels: [8, 16, 16, 32, 32]
-  epochs: 15
+  epochs: 3
   batch_size: 64
-  lr: 2.0e-4
+  lr: 1.0e-3
   # Validation runs in inference mode; larger batches are cheaper there.
   eval_batch_size: 256
   # bf16 autocast and channels_last (see scripts/benchmark.py autoencoder for whether they help).
   # channels_last measured ~3x faster for fp32 training on this CPU.
-  bf16: false
+  # auto: on where the CPU or GPU runs bf16 natively (AMX, AVX512-BF16), off where it would be
+  # emulated (several times slower).
+  bf16: auto
   channels_last: true
-  # torch.set_num_threads for this job; null: leave torch's default.
-  num_threads: null
+  # torch.set_num_threads for this job (one: the measured default on these 2 shared cores);
+  # null: leave torch's default.
+  num_threads: 1
   # Flush denormal floats to zero (torch.set_flush_denormal): x86 arithmetic on them is slow,
   # and Adam's moments of often-zero activations decay into them.
   flush_denormal: true
