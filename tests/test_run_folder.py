@@ -183,6 +183,16 @@ def test_a_new_run_moves_all_of_the_old_one_aside(tmp_path):
     new_log = (run_dir / "train.log").read_text()
     assert "checkpoint at step 40" in new_log and old["train.log"].decode() not in new_log
     assert (run_dir / "results.json").read_bytes() != old["results.json"]
+    # A resume of the finished run: nothing to do, and Hydra's rewrite of .hydra/ is undone.
+    finished = {name: (run_dir / name).read_bytes() for name in
+                ("train.jsonl", "eval.jsonl", "results.json", ".hydra/overrides.yaml",
+                 "checkpoints/latest.pt")}
+    done = subprocess.run([*cmd, "seed=8", "train.resume=true"], check=True, env=env,
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert "finished at step 40" in done.stdout + done.stderr
+    for name, content in finished.items():
+        assert (run_dir / name).read_bytes() == content, name
+    assert len(list((run_dir / "previous").iterdir())) == 1
 
 
 # -- checkpoints -------------------------------------------------------------------------

@@ -487,3 +487,29 @@ def test_spawned_env_workers_leave_sigint_and_sigterm_to_the_loop(tmp_path):
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back here
     finally:
         ws.close()
+
+
+def test_a_stop_during_an_evaluation_ends_it_and_the_resume_runs_it_once(tmp_path):
+    # A pixel evaluation can outlast a scheduler's grace time: a SIGTERM ends it before its
+    # next episode (the checkpoint owes it) instead of waiting for all of them.
+    import os
+    import signal
+
+    ws = Workspace(config(*END, "eval.episodes=3"), run_dir=tmp_path)
+    act, episodes_started = ws.agent.act, []
+
+    def act_and_get_stopped(obs, explore):
+        if not explore and ws.step == 200 and not episodes_started:
+            episodes_started.append(ws.step)
+            os.kill(os.getpid(), signal.SIGTERM)  # a real signal, to this process
+        return act(obs, explore)
+
+    ws.agent.act = act_and_get_stopped
+    with pytest.raises(SystemExit) as stopped:
+        ws.train()
+    assert stopped.value.code == 128 + signal.SIGTERM
+    assert not (tmp_path / "eval.jsonl").read_text()  # the cut evaluation left no record
+    state = torch.load(tmp_path / "checkpoints" / "latest.pt", weights_only=True)
+    assert state["step"] == 200 and state["eval_owed_step"] == 200
+    Workspace(config(*END, "eval.episodes=3", "train.resume=true"), run_dir=tmp_path).train()
+    assert _eval_steps(tmp_path) == [200, 400, 500]

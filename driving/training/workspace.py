@@ -10,6 +10,9 @@ everything a run writes goes into its run folder:
                               (lane: clean lane metres; navigation: goal rate; others: return)
     checkpoints/replay.pt     the replay buffer, only with replay.save=true
     videos/step_00005000.mp4  the first episode of each evaluation (eval.video=true)
+    run.lock                  there while a process writes the folder: its PID, host, start
+    .hydra_run/               the run's copy of Hydra's .hydra/ (Hydra overwrites .hydra/ first)
+    previous/<time>/          an older run that this folder held, moved aside whole (logger.py)
 
 `train.num_envs` envs feed one replay (one ring per env). `train.overlap=true`
 steps them in spawned workers while the learner updates (collector.py). The
@@ -20,8 +23,9 @@ the episodes in flight at the checkpoint are lost (training goes on with new one
 
 One writer per run folder: `run.lock` (files.FolderLock) is taken before anything in
 it is moved, trimmed or cleaned, and a second writer is refused naming the holder's
-PID. SIGTERM and SIGINT finish the current step, save a checkpoint (the replay too
-with replay.save=true), close the logs and exit with 128 + the signal; in a submitit
+PID. SIGTERM and SIGINT finish the current step (an evaluation in it ends before its
+next episode and is owed to the resume), save a checkpoint (the replay too with
+replay.save=true), close the logs and exit with 128 + the signal; in a submitit
 job its preemption signal does the same and then lets submitit requeue the job, and
 the requeued job (the same scheduler job id, saved in the checkpoint) resumes its own
 run without train.resume=true. The end of a run is saved too: the last evaluation,
@@ -219,10 +223,12 @@ class Workspace:
         self.last_eval, self.best_score = math.nan, -math.inf
         self.last_eval_step = -1
         self.finished = False  # the final evaluation is done and saved (see finish)
-        # What latest.pt holds now, as (step, last_eval_step, finished): a save that would
-        # write the same is skipped. None: latest.pt is unknown or unreadable.
-        self._saved: tuple[int, int, bool] | None = None
+        # What latest.pt holds now (see _state_key): a save that would write the same is
+        # skipped. None: latest.pt is unknown or unreadable.
+        self._saved: tuple[int, int, bool, int] | None = None
         self._replay_saved_step = -1
+        self._stop: StopSignals | None = None  # while train() runs
+        self._owed_eval_step = -1  # the step of an evaluation a stop cut short
         # latest.pt is bad and the resume came from latest.prev.pt: the next save replaces
         # latest.pt without making it the previous version (which would lose the good one).
         self._latest_is_bad = False
@@ -284,7 +290,10 @@ class Workspace:
             self.close()
             return self.last_eval
         with StopSignals() as stop:
+            self._stop = stop
             try:
+                if self._owed_eval_step == self.step:  # a stop cut this evaluation short
+                    self.evaluate()
                 self._loop(stop)
                 self.envs.close()  # the evaluations ahead need only eval_env
                 if stop.signum is None:
@@ -292,6 +301,7 @@ class Workspace:
                 elif self._saved != self._state_key():
                     self.save()
             finally:
+                self._stop = None
                 self.close()
             stop.exit()
         return self.last_eval
@@ -405,8 +415,11 @@ class Workspace:
         self.update_stats = _Averages()
 
     # -- evaluation -----------------------------------------------------------------------
-    def evaluate(self, episodes: int | None = None, final: bool = False) -> dict[str, float]:
-        """Episodes without exploration noise from fixed seeded starts (the same each time)."""
+    def evaluate(self, episodes: int | None = None, final: bool = False) -> dict[str, float] | None:
+        """Episodes without exploration noise from fixed seeded starts (the same each time).
+
+        A stop signal ends it before its next episode, with no record (None): the checkpoint
+        the stop saves owes it, and the resume runs it first."""
         n = int(episodes or self.cfg.eval.episodes)
         if final:
             starts = self.eval_metrics.starts(self.eval_env, n, self.eval_seed)
@@ -415,18 +428,31 @@ class Workspace:
                 self._eval_starts = self.eval_metrics.starts(self.eval_env, n, self.eval_seed)
             starts = self._eval_starts
         name = f"{'final' if final else 'step'}_{self.step:08d}"
+        stop = self._stop
 
         def on_episode(k: int):
+            if stop is not None and stop.signum is not None:
+                raise _EvaluationStopped
             if k != 0:
                 return None, None
             return (lambda env, info, r, ret: self.video.record(env),
                     lambda env: self.video.init(env, name))
 
         t0 = time.perf_counter()
-        summary, records = evaluate(self.eval_env, lambda obs: self.agent.act(obs, explore=False),
-                                    n, self.eval_seed, on_episode, starts,
-                                    progress=f"{'final ' if final else ''}eval at {self.step}"
-                                    if self._train.progress else None)
+        try:
+            summary, records = evaluate(self.eval_env,
+                                        lambda obs: self.agent.act(obs, explore=False),
+                                        n, self.eval_seed, on_episode, starts,
+                                        progress=f"{'final ' if final else ''}eval at {self.step}"
+                                        if self._train.progress else None)
+        except _EvaluationStopped:
+            self.video.save()  # the clip of a whole first episode, recorded again on resume
+            if not final:  # the final one is left anyway: finish() stops before it
+                self._owed_eval_step = self.step
+            log.warning("%s at step %d stopped before its next episode: the resume runs it "
+                        "again", "final evaluation" if final else "evaluation", self.step)
+            return None
+        self._owed_eval_step = -1
         video_path = self.video.save()
         score = float(summary.get(self.criterion, math.nan))
         self.last_eval, self.last_eval_step = score, self.step
@@ -456,8 +482,9 @@ class Workspace:
             self.save()
         if stop is not None and stop.signum is not None:
             return self.last_eval
-        if int(self.cfg.eval.final_episodes or 0) > 0:
-            self.evaluate(int(self.cfg.eval.final_episodes), final=True)
+        final_episodes = int(self.cfg.eval.final_episodes or 0)
+        if final_episodes > 0 and self.evaluate(final_episodes, final=True) is None:
+            return self.last_eval  # stopped during it: the resume runs it again
         self.finished = True
         self.save()
         return self.last_eval
@@ -477,6 +504,7 @@ class Workspace:
             "warmup_rng": self.warmup_rng.bit_generator.state,
             "config": self.config,
             "finished": self.finished,
+            "eval_owed_step": self._owed_eval_step,
             "job_id": self.job_id,  # a requeued job resumes the checkpoints it saved
         }
         latest = path is None
@@ -493,8 +521,8 @@ class Workspace:
             log.info("checkpoint at step %d: %s", self.step, path)
         return path
 
-    def _state_key(self) -> tuple[int, int, bool]:
-        return self.step, self.last_eval_step, self.finished
+    def _state_key(self) -> tuple[int, int, bool, int]:
+        return self.step, self.last_eval_step, self.finished, self._owed_eval_step
 
     def load(self, state: dict[str, Any], path: Path) -> None:
         """Continue from `state`, the payload of checkpoint `path` (latest.pt or its fallback)."""
@@ -528,6 +556,7 @@ class Workspace:
             if "warmup_rng" in state:  # checkpoints before it was saved draw the warm-up afresh
                 self.warmup_rng.bit_generator.state = state["warmup_rng"]
             self.finished = bool(state.get("finished", False))
+            self._owed_eval_step = int(state.get("eval_owed_step", -1))
         self._latest_is_bad = path != self.checkpoint_path
         self._saved = None if self._latest_is_bad else self._state_key()
         if self.replay_path.exists():
@@ -573,6 +602,10 @@ class Workspace:
                     setattr(self, part, None)
         finally:
             self.lock.release()
+
+
+class _EvaluationStopped(Exception):
+    """A stop signal arrived during an evaluation: it ends before its next episode."""
 
 
 def _without_stop_signals(build: Callable[[], Any]) -> Any:
