@@ -154,3 +154,29 @@ def test_ctrl_c_to_the_whole_process_group_with_env_workers_still_saves(tmp_path
     assert "Traceback" not in err, err[-3000:]
     state = checkpoint.load(run_dir / "checkpoints" / "latest.pt")
     assert 100 < state["step"] < TOTAL
+
+
+def test_a_requeued_slurm_job_resumes_its_own_run_and_a_first_start_does_not(tmp_path,
+                                                                            monkeypatch):
+    for name in ("SUBMITIT_EXECUTOR", "SLURM_ARRAY_JOB_ID", "SLURM_ARRAY_TASK_ID"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("SLURM_JOB_ID", "4242")
+    monkeypatch.setenv("SLURM_RESTART_COUNT", "0")
+    run = ("train.total_steps=100", "train.start_steps=50", "eval.every=100")
+    Workspace(_config(*run), run_dir=tmp_path).train()
+    assert checkpoint.load(tmp_path / "checkpoints" / "latest.pt")["job_id"] == "4242"
+    longer = ("train.total_steps=150", "train.start_steps=50", "eval.every=100")
+    monkeypatch.setenv("SLURM_RESTART_COUNT", "1")  # SLURM requeued job 4242: same id
+    ws = Workspace(_config(*longer), run_dir=tmp_path)
+    assert ws.step == 100 and not (tmp_path / "previous").exists()
+    ws.close()
+    monkeypatch.setenv("SLURM_JOB_ID", "4243")  # another job's new run: the old one goes aside
+    ws = Workspace(_config(*longer), run_dir=tmp_path)
+    assert ws.step == 0 and len(list((tmp_path / "previous").iterdir())) == 1
+    ws.close()
+    monkeypatch.setenv("SLURM_JOB_ID", "4243")
+    monkeypatch.setenv("SLURM_RESTART_COUNT", "0")  # a first start of the job that saved it
+    Workspace(_config(*run), run_dir=tmp_path / "b").train()
+    ws = Workspace(_config(*longer), run_dir=tmp_path / "b")
+    assert ws.step == 0  # e.g. an interactive allocation starting a new run in the folder
+    ws.close()

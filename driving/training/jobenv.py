@@ -51,6 +51,21 @@ def job_id() -> str | None:
     return os.environ.get("SLURM_JOB_ID")
 
 
+def requeued_job_id() -> str | None:
+    """job_id() where this process may be a requeued start of that job, else None: any
+    submitit job (it calls the task once per start, so a checkpoint saved under its id is
+    a previous start's), and a SLURM job that SLURM restarted (SLURM_RESTART_COUNT >= 1).
+    Not a first SLURM start, which may be an interactive allocation running one run after
+    another in one folder."""
+    if os.environ.get("SUBMITIT_EXECUTOR"):
+        return job_id()
+    try:
+        restarts = int(os.environ.get("SLURM_RESTART_COUNT") or 0)
+    except ValueError:
+        restarts = 0
+    return job_id() if restarts >= 1 else None
+
+
 def _preemption_signal() -> signal.Signals | None:
     """The signal a submitit job is warned with before preemption or its time limit (USR2
     unless SUBMITIT_PREEMPT_SIGNAL names another), where this process is one."""

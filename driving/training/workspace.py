@@ -68,7 +68,7 @@ from driving.files import (
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
-from driving.training.jobenv import StopSignals, job_id, set_for_job
+from driving.training.jobenv import StopSignals, job_id, requeued_job_id, set_for_job
 from driving.training.logger import (
     Logger,
     keep_config_copy,
@@ -265,14 +265,15 @@ class Workspace:
             return None
         if resume:
             return checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
-        if self.job_id is None:
+        requeued = requeued_job_id()
+        if requeued is None:
             return None
         try:
             state, path = checkpoint.load_latest(self.checkpoint_path, keys=_CHECKPOINT_KEYS)
         except checkpoint.CheckpointError as err:
             log.warning("%s: starting afresh", err)
             return None
-        if state.get("job_id") != self.job_id:
+        if state.get("job_id") != requeued:
             return None
         log.warning("job %s was requeued: resuming its own run from %s", self.job_id, path)
         return state, path
