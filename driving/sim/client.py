@@ -30,6 +30,7 @@ waits in `BodyPool` for the next one; with textures shared by tile kind
 
 from __future__ import annotations
 
+import heapq
 import logging
 import os
 import pkgutil
@@ -266,17 +267,22 @@ class BodyPool:
 
     @classmethod
     def take(cls, look: tuple, make: Callable[[], int]) -> int:
-        """A free body of this look, or a new one from `make()`."""
+        """The free body of this look with the smallest id, or a new one from `make()`.
+
+        Smallest first, so that the same scene after the same closes gets the same bodies in
+        the same roles: which body plays a role can change a pixel (measured: one pixel at a
+        duckiebot's edge changed when the robot and a map's duckiebot swapped bodies).
+        """
         cls._current()
         free = cls.free.get(look)
-        return free.pop() if free else make()
+        return heapq.heappop(free) if free else make()
 
     @classmethod
     def give(cls, look: tuple, body: int) -> None:
         """The body is free again: out of sight until taken."""
         cls._current()
         SharedClient.client.resetBasePositionAndOrientation(body, [FREE_X, 0, PARK_Z], [0, 0, 0, 1])
-        cls.free.setdefault(look, []).append(body)
+        heapq.heappush(cls.free.setdefault(look, []), body)
 
     @classmethod
     def count(cls) -> int:

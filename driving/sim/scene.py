@@ -196,8 +196,8 @@ class Scene:
         group = self._group
         group.grow(ground.x0, ground.x0 + ground.extent)
         spare: dict[tuple, list[int]] = {}
-        for look, body in self._map_bodies:
-            spare.setdefault(look, []).append(body)
+        for look, body in sorted(self._map_bodies, key=lambda held: -held[1]):
+            spare.setdefault(look, []).append(body)  # largest id first: pop() gives the smallest
         leaving = set(self._map_bodies)
         self._held = [held for held in self._held if held not in leaving]
         self._map_bodies = []
@@ -236,7 +236,7 @@ class Scene:
     def _take(self, look: tuple, spare: dict[tuple, list[int]], make) -> int:
         """A body of this look for the map: one this scene held for its last map, else the pool's."""
         own = spare.get(look)
-        body = own.pop() if own else BodyPool.take(look, make)
+        body = own.pop() if own else BodyPool.take(look, make)  # smallest id first, as the pool
         self._map_bodies.append((look, body))
         return body
 
