@@ -10,6 +10,13 @@ randomisation, envs/randomization.py), `camera.lens` (a distorting lens,
 sim/lens.py), `actuation` (delay, trim, gain, noise, envs/actuation.py);
 `movers` makes a map's `static: false` duckies and duckiebots move
 (envs/movers.py), and `optional_objects` keeps the objects a map marks optional.
+
+Maps per episode: `map` is one map (a shipped name, a generated name such as
+"train:42", a path or a Map), a list of them, or a generator spec such as
+{split: train, size: [6, 8]} (driving/world/generate.py's MapSpec); each reset
+draws its map from the env's seeded np_random before anything else, and
+reset(options={"map": ...}) names one. The scene is laid out for the new map in
+place (Scene.load_map), so memory stays flat however many maps an env shows.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from gymnasium import spaces
 
 from driving.envs.actuation import ActuationParams, Actuator
 from driving.envs.movers import MoverParams, Movers
-from driving.envs.params import checked_action, params_from
+from driving.envs.params import MapSource, checked_action, load_episode_map, params_from
 from driving.envs.randomization import ImageKnobs, RandomizeParams, draw_appearance
 from driving.sim.camera import CameraParams
 from driving.sim.collision import boxes_overlap, proximity_penalty
@@ -41,8 +48,8 @@ from driving.sim.robot import (
 )
 from driving.sim.scene import RenderParams, Scene
 from driving.sim.topdown import TopDown
-from driving.world.lanes import DirectionOfTravel, LanePose, geometry
-from driving.world.map import Map, load_map
+from driving.world.lanes import DirectionOfTravel, LaneGeometry, LanePose
+from driving.world.map import Map
 from rewards.registry import make_reward
 from rewards.state import StepState
 
@@ -107,7 +114,7 @@ class LaneFollowingEnv(gym.Env):
 
     def __init__(
         self,
-        map: str | Map = "large_loop",  # noqa: A002 - the field's name in configs
+        map: str | Map | list | dict = "large_loop",  # noqa: A002 - the field's name in configs
         map_strict: bool = False,
         reward: Any = None,
         reward_kwargs: dict | None = None,
@@ -141,16 +148,20 @@ class LaneFollowingEnv(gym.Env):
                                  ("start_angle_deg", start_angle_deg, 90.0)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 <= value <= top):
                 raise ValueError(f"env.{name}: need a number in [0, {top}], got {value!r}")
-        m = map if isinstance(map, Map) else load_map(map, strict=map_strict)
-        # A map's `optional` objects are there only when asked for (duckietown-world's meaning).
-        self.map = m if optional_objects else replace(m, objects=[o for o in m.objects if not o.optional])
-        self.geometry = geometry(self.map)
+        self.maps = MapSource(map, map_strict)
+        self._map_strict, self.optional_objects = bool(map_strict), bool(optional_objects)
+        self._prepared: dict[int, tuple[Map, LaneGeometry]] = {}
+        self._use_map(self.maps.first())
         self.reward = make_reward(reward, reward_kwargs, default=DEFAULT_REWARD, world="lane")
         self.observation = observation
         self.render_mode = render_mode
         self.action_mode = action_mode
         self.max_omega = float(max_omega)
         self.dt, self.frame_skip = float(dt), int(frame_skip)
+        if not self.maps.fixed and (start_tile is not None or start_pose is not None):
+            raise ValueError("env.start_tile / env.start_pose name a place on one map, and env.map "
+                             "draws a map per episode: leave them unset (starts are drawn, or come "
+                             "from each map's own start_pose)")
         self.start_tile = self._checked_start_tile(start_tile)
         self.start_pose = tuple(start_pose) if start_pose is not None else None
         if self.start_pose is not None:
@@ -208,8 +219,8 @@ class LaneFollowingEnv(gym.Env):
         self.randomize = params_from(RandomizeParams, randomize, "env.randomize")
         self.actuator = Actuator(params_from(ActuationParams, actuation, "env.actuation"),
                                  self.dt * self.frame_skip)
-        self.movers = Movers(list(enumerate(self.map.objects)), self.geometry,
-                             params_from(MoverParams, movers, "env.movers"))
+        self._mover_params = params_from(MoverParams, movers, "env.movers")
+        self.movers = Movers(list(enumerate(self.map.objects)), self.geometry, self._mover_params)
         self._image_knobs: ImageKnobs | None = None
         self._mover_hit = False
 
@@ -350,12 +361,43 @@ class LaneFollowingEnv(gym.Env):
         self._tile = self.map.tile_at(x, y)
         return self._observe()
 
+    # -- maps ------------------------------------------------------------------------
+    def _use_map(self, m: Map) -> None:
+        """Make `m` the env's map (without its `optional` objects unless asked for) and its lanes."""
+        self._source_map = m
+        prepared = self._prepared.get(id(m))
+        if prepared is None:
+            # A map's `optional` objects are there only when asked for (duckietown-world's meaning).
+            kept = m if self.optional_objects else replace(m, objects=[o for o in m.objects if not o.optional])
+            # LaneGeometry itself, not world.lanes.geometry(): that cache keeps every map it saw.
+            prepared = (kept, LaneGeometry(kept))
+            if any(m is listed for listed in self.maps.maps):  # a list's maps come back: keep them
+                self._prepared[id(m)] = prepared
+        self.map, self.geometry = prepared
+
+    def _episode_map(self, requested: Any) -> None:
+        """Put this episode's map in place: reset's options["map"], else one drawn from env.map."""
+        if requested is not None:
+            m = load_episode_map(requested, self._map_strict)
+        elif self.maps.fixed:
+            m = self.maps.maps[0]
+        else:
+            m = self.maps.draw(self.np_random)
+        if m is self._source_map:
+            return
+        self._use_map(m)
+        self.scene.load_map(self.map)
+        self.movers = Movers(list(enumerate(self.map.objects)), self.geometry, self._mover_params)
+        self._index_obstacles()
+        self._topdown_base = None
+
     # -- gym API -----------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if getattr(self, "scene", None) is None:
             raise RuntimeError("LaneFollowingEnv: reset() after close(); make a new env")
         super().reset(seed=seed)
         options = options or {}
+        self._episode_map(options.get("map"))  # first: a seed names its episode's map
         self.movers.reset(self.np_random if self.movers.movers else None)
         self._place_movers()
         self.actuator.reset()
