@@ -14,9 +14,10 @@ map: null            # override the map the checkpoint was trained on
 out: outputs/videos/${now:%Y-%m-%d_%H-%M-%S}
 fps: 30
 num_threads: 1       # torch threads (one: see driving/commands/__init__.py); null: every core
-gif: true            # also a short, downscaled GIF of the first episode (for READMEs)
-gif_frames: 100
-gif_scale: 0.4
+gif: true            # also a GIF of the first episode (for READMEs): camera | top-down | overlay
+gif_frames: 100      # at gif_every 3: 300 steps, 10 s of driving (about 2.5 MB at scale 1)
+gif_scale: 1.0       # 592 px wide at 1.0: the overlay stays readable
+gif_every: 3         # every third env step
 controller:
   _target_: driving.experts.LaneFollowingController
   speed: 0.5

@@ -128,7 +128,7 @@ def test_evaluation_commands_take_one_torch_thread_unless_told(monkeypatch):
 
     from driving.commands import set_torch_threads
 
-    for name in ("evaluate", "render_video", "results", "results_pixel_levers"):
+    for name in ("evaluate", "render_video", "results"):
         with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
             assert compose(name).num_threads == 1, name
     calls = []

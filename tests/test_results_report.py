@@ -208,13 +208,17 @@ def test_a_grid_naming_an_unknown_row_is_an_error(tmp_path):
                      grid={"encoded": {"lane": "typo row"}})
 
 
-@pytest.mark.parametrize("name", ["results", "results_pixel_levers", "results_avx2"])
-def test_every_run_a_report_reads_has_the_command_that_made_it(name):
+@pytest.mark.parametrize("report", ["learning", "pixel_levers", "avx2"])
+def test_every_run_a_report_reads_has_the_command_that_made_it(report):
     """Each run folder the report's rows, appearance and ablation cells name appears as the
     comment of a command in its notes (`# <folder>`, `_s$s` for the seeds, `<cell>` a word), so
-    the report can be regenerated from scratch; and the config composes."""
+    the report can be regenerated from scratch; and the spec composes with the command."""
+    from driving.commands.results_report import load_spec
+
+    spec = ROOT / "docs" / "results" / report / "spec.yaml"
     with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose(name, overrides=["runs_root=/runs"])
+        cfg = load_spec(compose("results", overrides=["runs_root=/runs", f"spec={spec}"]), spec)
+    assert cfg.out == str(spec.parent)
     sections = [cfg, cfg.get("appearance") or {}, cfg.get("ablations") or {}]
     notes = "\n".join(str(s.get("notes") or "") for s in sections)
 

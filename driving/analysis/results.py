@@ -2,7 +2,7 @@
 
     python scripts/results_report.py runs_root=RUNS out=docs/results/learning
 
-Each row of conf/results.yaml names its runs (folders under runs_root, one per
+Each row of a report spec (docs/results/<report>/spec.yaml) names its runs (folders under runs_root, one per
 seed). Every run's best.pt is evaluated the same way (eval.episodes seeded
 starts from eval.seed, eval.max_episode_steps steps, the eval schema of
 driving/training/metrics.py); the expert row is the PD lane follower on the
@@ -279,7 +279,7 @@ def grid_table(grid: dict[str, dict[str, str | None]], results: dict[str, list[d
                planned: dict[str, list[str]] | None = None) -> str:
     """The comparison at a glance: one line per input, one column per (reward, settings).
 
-    grid: {input: {column: row name of conf/results.yaml's rows, or null}}. Each cell reads
+    grid: {input: {column: row name of the spec's rows, or null}}. Each cell reads
     that row's evaluations: laps (each seed's) and net lane metres (lane metres, "m", where an
     evaluation predates them); a row with no runs says
     "not run" (with how many seeds it plans, from `planned`); a cell left out or null is "-".
@@ -464,7 +464,7 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     require = LaneMetrics.KEYS if refresh_missing_metrics else ()
     unknown = sorted({r for cells in (grid or {}).values() for r in cells.values() if r} - set(rows_cfg))
     if unknown:  # before anything is evaluated
-        raise ValueError(f"conf/results.yaml: grid names rows that its rows lack: {unknown}")
+        raise ValueError(f"report spec: grid names rows that its rows lack: {unknown}")
     out.mkdir(parents=True, exist_ok=True)
     archive = out / ARCHIVE
     rows: dict[str, list[Path]] = {}

@@ -49,7 +49,7 @@ def main(cfg: DictConfig) -> None:
     out.mkdir(parents=True, exist_ok=True)
     policy, env = policy_and_env(cfg)
     video = EpisodeVideo(out, int(cfg.fps), int(cfg.gif_frames) if cfg.gif else 0,
-                         float(cfg.gif_scale))
+                         float(cfg.gif_scale), int(cfg.get("gif_every", 2)))
     traces: list[EpisodeTrace] = []
 
     def on_episode(k: int):
