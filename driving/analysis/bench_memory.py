@@ -5,7 +5,9 @@ shapes vary, so each has its own ground):
 - `switch`: ONE env, `resets` resets cycling through `switch_maps` maps;
 - `cycles`: `cycles` env make/close cycles over `cycle_maps` maps;
 - `reset_6x6`: wall time of a reset onto a 6 x 6 map the env has not shown before
-  (the first observation included), at obs 120 x 160.
+  (loading its YAML and the first observation included), at obs 120 x 160;
+- `generated`: the same for resets of an env whose map is the generator spec
+  {split: train, size: [6, 6]} (drawing and generating the map included).
 RSS is read after warm-up (one pass through every map of the phase) and at the end;
 the target is growth <= 100 MB after warm-up, and a 6 x 6 reset within 100 ms.
 """
@@ -89,20 +91,8 @@ def _env(map_path, height: int = 120, width: int = 160):
 
 
 def _switch(env, map_path):
-    """The env on another map, reset: what one env must do to start an episode there."""
-    from driving.envs.lane_following import LaneFollowingEnv
-    from driving.sim.scene import Scene
-    from driving.world.lanes import geometry
-    from driving.world.map import load_map
-
-    # The sim layer has no in-place map load: the env's scene is closed and rebuilt.
-    m = load_map(map_path)
-    env.scene.close()
-    env.map, env.geometry = m, geometry(m)
-    env.scene = Scene(m, env.render_params, env.camera, env.observation_space.shape[1],
-                      env.observation_space.shape[0], lens=env.lens)
-    LaneFollowingEnv._index_obstacles(env)
-    return env.reset()
+    """The env reset onto another map (Scene.load_map in place)."""
+    return env.reset(options={"map": str(map_path)})
 
 
 def _over_limit(rec: dict, at: int, limit: float) -> bool:
@@ -184,8 +174,27 @@ def _reset_phase(maps: list[Path]) -> dict:
             "met": median <= TARGET_RESET_MS, "loadavg_before": before, "loadavg": loadavg()}
 
 
+def _generated_phase(resets: int) -> dict:
+    from driving.envs.lane_following import LaneFollowingEnv
+
+    env = LaneFollowingEnv(map={"split": "train", "size": [6, 6]}, render={"backend": "egl"})
+    env.reset(seed=0)
+    times = []
+    before = loadavg()
+    for _ in range(resets):
+        t0 = time.perf_counter()
+        env.reset()
+        times.append(1e3 * (time.perf_counter() - t0))
+    env.close()
+    median = float(np.median(times))
+    return {"resets": resets, "spec": "{split: train, size: [6, 6]}", "obs": "120x160",
+            "median_ms": round(median, 1), "p90_ms": round(float(np.percentile(times, 90)), 1),
+            "max_ms": round(max(times), 1), "met": median <= TARGET_RESET_MS,
+            "loadavg_before": before, "loadavg": loadavg()}
+
+
 def run(resets: int = 1000, switch_maps: int = 100, cycles: int = 200, cycle_maps: int = 60,
-        steps: int = 5, six_maps: int = 21, phases: str = "switch,cycles,reset",
+        steps: int = 5, six_maps: int = 21, phases: str = "switch,cycles,reset,generated",
         rss_limit_mb: int = int(RSS_LIMIT_MB)) -> dict:
     """All phases in this one process, in order (each phase's warm-up is its own first pass)."""
     wanted = phases.split(",")
@@ -203,4 +212,6 @@ def run(resets: int = 1000, switch_maps: int = 100, cycles: int = 200, cycle_map
                                          rss_limit_mb)
         if "reset" in wanted:
             out["reset_6x6"] = _reset_phase(write_6x6_maps(folder, six_maps))
+        if "generated" in wanted:
+            out["generated_6x6"] = _generated_phase(six_maps - 1)
     return out
