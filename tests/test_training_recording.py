@@ -32,9 +32,16 @@ def read(path: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines()]
 
 
+RECORDED_DEFAULTS = ["obs=pixels", "reward=lane", "env.kwargs.wheel_low=0.0",
+                     "env.kwargs.wheel_high=1.0", "eval.final_episodes=0", "eval.seed=null",
+                     "eval.max_episode_steps=null", "replay.save=false"]
+"""The defaults the recording ran with, which its overrides did not need to name (the defaults
+are the state recipe's now)."""
+
+
 def test_one_env_lane_run_matches_the_run_recorded_before_the_redesign(tmp_path):
     with initialize_config_dir(str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose("train", overrides=RECORDING["overrides"])
+        cfg = compose("train", overrides=[*RECORDED_DEFAULTS, *RECORDING["overrides"]])
     Workspace(cfg, run_dir=tmp_path).train()
     train = read(tmp_path / "train.jsonl")
     assert [r["step"] for r in train] == [r["step"] for r in RECORDING["train"]]

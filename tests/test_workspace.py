@@ -277,7 +277,8 @@ def test_denormals_are_flushed_per_job_unless_asked_not_to():
 
 
 def test_modified_configs_and_replay_sizes():
-    assert config().replay.capacity == 10_000
+    assert config().replay.capacity == 100_000  # the recipe's; the paper's baseline sets its own
+    assert config("+experiment=paper_ddpg_baseline").replay.capacity == 10_000
     cfg = config("algo=td3_modified")
     assert cfg.replay.capacity == 100_000 and cfg.algo.modified_critic
     assert cfg.algo._target_ == "driving.agents.td3.TD3Agent"
