@@ -1,10 +1,11 @@
-"""Soak the shared pybullet client: make/close cycles across maps, then env steps with resets.
+"""Soak the shared pybullet client: make/close cycles across maps, resets across maps in one env,
+then env steps with resets.
 
 Not a test: it runs for minutes and prints one JSON record (RSS in MB before, after
 warm-up and at the end, per-phase growth, /proc/loadavg beside the figures). The
 suite runs a few cycles of it in a subprocess (tests/test_scene.py).
 
-    python scripts/soak_scenes.py --cycles 200 --maps 20 --steps 200000
+    python scripts/soak_scenes.py --cycles 200 --maps 20 --switches 1000 --steps 200000
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def soak_maps(n: int) -> list:
 
 
 def soak(cycles: int = 200, n_maps: int = 20, steps: int = 200_000, backend: str = "egl",
-         steps_per_cycle: int = 5, warmup: int | None = None) -> dict:
+         steps_per_cycle: int = 5, warmup: int | None = None, switches: int = 1000) -> dict:
     """Run the soak; returns the JSON-ready record."""
     from driving.envs.lane_following import LaneFollowingEnv
 
@@ -84,6 +85,17 @@ def soak(cycles: int = 200, n_maps: int = 20, steps: int = 200_000, backend: str
         record["cycle_growth_after_warmup_mb"] = round(
             record["rss_after_cycles_mb"] - record["rss_after_warmup_mb"], 1)
 
+    env = LaneFollowingEnv(map=maps, render=render)  # maps per episode: the scene loads in place
+    for k in range(n_maps):  # warm-up: every map shown once
+        env.reset(seed=k, options={"map": maps[k]})
+    rss_switch0 = rss_mb()
+    for k in range(switches):
+        env.reset(seed=k)
+        env.step(env.action_space.sample())
+    env.close()
+    record["switches"] = switches
+    record["switch_growth_mb"] = round(rss_mb() - rss_switch0, 1)
+
     t1 = time.perf_counter()
     env = LaneFollowingEnv(map=maps[0], render=render)
     env.reset(seed=0)
@@ -104,11 +116,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cycles", type=int, default=200, help="env make/close cycles")
     ap.add_argument("--maps", type=int, default=20, help="distinct maps the cycles go round")
+    ap.add_argument("--switches", type=int, default=1000, help="resets of one env drawing from the maps")
     ap.add_argument("--steps", type=int, default=200_000, help="env steps (with resets) after the cycles")
     ap.add_argument("--backend", default="egl", choices=("egl", "tiny"))
     ap.add_argument("--out", help="also write the JSON record here")
     args = ap.parse_args(argv)
-    record = soak(args.cycles, args.maps, args.steps, args.backend)
+    record = soak(args.cycles, args.maps, args.steps, args.backend, switches=args.switches)
     text = json.dumps(record, indent=2)
     print(text)
     if args.out:

@@ -111,16 +111,18 @@ def test_px_per_tile_must_be_a_positive_integer():
         scene(load_map("straight"), "tiny", px_per_tile=0)
 
 
-def test_make_close_cycles_keep_memory_bounded_and_frames_identical():
+def test_make_close_cycles_and_map_switches_keep_memory_bounded_and_frames_identical():
     """A small soak in a fresh process (the suite's own open envs would keep the client busy)."""
     code = ("import json, sys; sys.path.insert(0, 'scripts'); from soak_scenes import soak; "
-            "print(json.dumps(soak(cycles=24, n_maps=6, steps=300, backend='tiny', warmup=12)))")
+            "print(json.dumps(soak(cycles=24, n_maps=6, steps=300, backend='tiny', warmup=12, "
+            "switches=60)))")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                          timeout=120, check=True)
     record = json.loads(out.stdout.strip().splitlines()[-1])
     assert record["frames_identical_across_cycles"]
     assert record["cycle_growth_after_warmup_mb"] < 40, record
     assert record["step_growth_mb"] < 20, record
+    assert record["switch_growth_mb"] < 20, record
 
 
 def _loop(w: int, h: int, margin: int = 1, objects: dict | None = None):
