@@ -214,3 +214,5 @@ def test_a_baked_ground_is_one_texture_per_map_and_unknown_styles_are_errors():
     assert len(ground_pieces(m, ground_texture(m, 8, style="baked"))) == 1
     with pytest.raises(ValueError, match="render.ground: 'mosaic' is not one of"):
         ground_texture(m, 8, style="mosaic")
+    with pytest.raises(ValueError, match="render.ground: 'mosaic' is not one of"):
+        scene(m, "tiny", ground="mosaic")

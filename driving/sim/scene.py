@@ -36,7 +36,7 @@ from driving.sim.camera import CameraParams, projection_matrix, view_matrix
 from driving.sim.client import FREE_X, PARK_Z, BodyGroup, BodyPool, SharedClient
 from driving.sim.ground import GroundShapes, ground_pieces, piece_look
 from driving.sim.lens import Lens
-from driving.sim.textures import check_ground_texture, ground_texture
+from driving.sim.textures import GROUND_STYLES, check_ground_texture, ground_texture
 from driving.world.map import Map, MapObject
 
 log = logging.getLogger(__name__)
@@ -162,6 +162,8 @@ class Scene:
         if isinstance(render.px_per_tile, bool) or not isinstance(render.px_per_tile, int) \
                 or render.px_per_tile < 1:
             raise ValueError(f"render.px_per_tile: must be a positive integer, got {render.px_per_tile!r}")
+        if render.ground not in GROUND_STYLES:
+            raise ValueError(f"render.ground: {render.ground!r} is not one of {GROUND_STYLES}")
         self.params, self.camera = render, camera
         self.width, self.height = width, height
         self.backend = resolve_backend(render.backend, render.fallback)
@@ -170,7 +172,6 @@ class Scene:
         self._generation = SharedClient.generation
         self._held: list[tuple[tuple, int]] = []  # (look, body) of every body this scene holds
         self._map_bodies: list[tuple[tuple, int]] = []  # the ones that belong to the map
-        self._recoloured: set[int] = set()  # bodies whose colour an appearance changed
         self._group: BodyGroup = SharedClient.new_group(0.0, 0.0, reach=camera.far)
         self.robot_id = self._mesh("duckiebot.obj", (0.12, 0.12, 0.16, 1.0), robot_height)
         self.distractor_ids = [self._mesh(mesh, rgba, h)
