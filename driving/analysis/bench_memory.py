@@ -6,8 +6,9 @@ shapes vary, so each has its own ground):
 - `cycles`: `cycles` env make/close cycles over `cycle_maps` maps;
 - `reset_6x6`: wall time of a reset onto a 6 x 6 map the env has not shown before
   (loading its YAML and the first observation included), at obs 120 x 160;
-- `generated`: the same for resets of an env whose map is the generator spec
-  {split: train, size: [6, 6]} (drawing and generating the map included).
+- `generated`: `generated_resets` resets of an env whose map is the generator spec
+  {split: train, size: [6, 6]}: reset wall time (drawing and generating the map included),
+  RSS and pybullet bodies after a tenth of them (warm-up) and at the end.
 RSS is read after warm-up (one pass through every map of the phase) and at the end;
 the target is growth <= 100 MB after warm-up, and a 6 x 6 reset within 100 ms.
 """
@@ -174,28 +175,39 @@ def _reset_phase(maps: list[Path]) -> dict:
             "met": median <= TARGET_RESET_MS, "loadavg_before": before, "loadavg": loadavg()}
 
 
-def _generated_phase(resets: int) -> dict:
+def _generated_phase(resets: int, warmup: int, limit: float) -> dict:
+    """Resets of one env whose map is a generator spec: wall time and RSS after warm-up."""
     from driving.envs.lane_following import LaneFollowingEnv
+    from driving.sim.client import SharedClient
 
     env = LaneFollowingEnv(map={"split": "train", "size": [6, 6]}, render={"backend": "egl"})
     env.reset(seed=0)
-    times = []
-    before = loadavg()
-    for _ in range(resets):
-        t0 = time.perf_counter()
+    rec = {"resets": resets, "warmup": warmup, "spec": "{split: train, size: [6, 6]}",
+           "obs": "120x160", "loadavg_start": loadavg(), "rss_start_mb": round(rss_mb(), 1)}
+    times, curve = [], []
+    t0 = time.perf_counter()
+    for k in range(resets):
+        t = time.perf_counter()
         env.reset()
-        times.append(1e3 * (time.perf_counter() - t0))
+        times.append(1e3 * (time.perf_counter() - t))
+        if k + 1 == warmup:
+            rec["rss_after_warmup_mb"] = round(rss_mb(), 1)
+            rec["bodies_after_warmup"] = SharedClient.client.getNumBodies()
+        if (k + 1) % 200 == 0:
+            curve.append(round(rss_mb(), 1))
+        if _over_limit(rec, k + 1, limit):
+            break
+    rec["bodies_end"] = SharedClient.client.getNumBodies()
     env.close()
     median = float(np.median(times))
-    return {"resets": resets, "spec": "{split: train, size: [6, 6]}", "obs": "120x160",
-            "median_ms": round(median, 1), "p90_ms": round(float(np.percentile(times, 90)), 1),
-            "max_ms": round(max(times), 1), "met": median <= TARGET_RESET_MS,
-            "loadavg_before": before, "loadavg": loadavg()}
+    rec.update(median_ms=round(median, 1), p90_ms=round(float(np.percentile(times, 90)), 1),
+               max_ms=round(max(times), 1), reset_met=median <= TARGET_RESET_MS)
+    return _finish(rec, curve, t0)
 
 
 def run(resets: int = 1000, switch_maps: int = 100, cycles: int = 200, cycle_maps: int = 60,
         steps: int = 5, six_maps: int = 21, phases: str = "switch,cycles,reset,generated",
-        rss_limit_mb: int = int(RSS_LIMIT_MB)) -> dict:
+        rss_limit_mb: int = int(RSS_LIMIT_MB), generated_resets: int = 2000) -> dict:
     """All phases in this one process, in order (each phase's warm-up is its own first pass)."""
     wanted = phases.split(",")
     with open("/proc/cpuinfo") as f:
@@ -213,5 +225,6 @@ def run(resets: int = 1000, switch_maps: int = 100, cycles: int = 200, cycle_map
         if "reset" in wanted:
             out["reset_6x6"] = _reset_phase(write_6x6_maps(folder, six_maps))
         if "generated" in wanted:
-            out["generated_6x6"] = _generated_phase(six_maps - 1)
+            out["generated_6x6"] = _generated_phase(generated_resets, generated_resets // 10,
+                                                    rss_limit_mb)
     return out
