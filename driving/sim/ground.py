@@ -90,13 +90,16 @@ class GroundShapes:
     def _make(kind: str, orientation: str, span: int, px_per_tile: int, tile_size: float,
               ground: GroundTexture) -> int:
         folder = Path(SharedClient.files_dir())
+        folder.mkdir(parents=True, exist_ok=True)  # again, if something removed it since
         stem = f"tile_{kind}_{orientation.replace('-', 'any')}_{px_per_tile}"
         png = folder / f"{stem}.png"
         if not png.exists():
             # pybullet samples texture row 0 at the quad's south edge (v = 0) in both
             # backends, while tile textures keep row 0 north: flip once here.
             image = ground.image if kind == "baked" else tile_texture(kind, orientation, px_per_tile)
-            cv2.imwrite(str(png), cv2.cvtColor(np.ascontiguousarray(image[::-1]), cv2.COLOR_RGB2BGR))
+            if not cv2.imwrite(str(png), cv2.cvtColor(np.ascontiguousarray(image[::-1]),
+                                                      cv2.COLOR_RGB2BGR)):
+                raise OSError(f"could not write the ground texture {png}")
             (folder / f"{stem}.mtl").write_text(
                 f"newmtl ground\nKa 1 1 1\nKd 1 1 1\nKs 0 0 0\nmap_Kd {stem}.png\n")
         obj = folder / f"{stem}_x{span}.obj"
