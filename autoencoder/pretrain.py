@@ -23,7 +23,6 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from torch.nn import functional as F
-from tqdm.auto import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from autoencoder.data import FrameDataset, batches
@@ -31,6 +30,7 @@ from autoencoder.model import ConvAutoencoder, checkpoint_payload, lane_targets,
 from driving import checkpoint
 from driving.agents.device import use_bf16
 from driving.files import write_text
+from driving.progress import bar as progress_bar
 from driving.training.logger import Logger
 
 log = logging.getLogger(__name__)
@@ -189,7 +189,7 @@ def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
     best = math.inf
     with logging_redirect_tqdm():
         for epoch in range(1, epochs + 1):
-            bar = tqdm(batches(len(train_set), batch_size, generator, drop_last=len(train_set) > batch_size),
+            bar = progress_bar(batches(len(train_set), batch_size, generator, drop_last=len(train_set) > batch_size),
                        total=len(train_set) // batch_size or 1, desc=f"epoch {epoch}/{epochs}",
                        unit="batch", disable=not p.progress, leave=False)
             train_loss, seen, train_time = train_epoch(model, optimizer, train_set.frames, bar, device,

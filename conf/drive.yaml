@@ -1,11 +1,12 @@
-# The main job: drive the lane world with the scripted PD controller and write
-# an mp4 of the drive plus a PNG of what the camera sees.
+# Drive the lane world with the scripted PD controller and write an mp4 of the drive plus a
+# PNG of what the camera sees.
 defaults:
   - env: lane_following
   - obs: pixels
   - _self_
 
 seed: 0
+map: null            # a shipped map name or a path (shorthand for env.kwargs.map); null: the env's
 steps: 300
 controller:
   _target_: driving.experts.LaneFollowingController

@@ -36,13 +36,22 @@ def usage() -> str:
     width = max(map(len, COMMANDS))
     lines = [f"  {name:<{width}}  {what}  (scripts/{module}.py)"
              for name, (module, what) in COMMANDS.items()]
-    return ("usage: duckdrive COMMAND [OVERRIDES ...]   (COMMAND --help for its config)\n\n"
+    return ("usage: duckdrive COMMAND [OVERRIDES ...]   (COMMAND --help: what it does, its key "
+            "options)\n       duckdrive --version\n\n"
             "commands:\n" + "\n".join(lines))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; the exit status (Hydra exits by itself on a config error)."""
     args = list(sys.argv[1:] if argv is None else argv)
+    if args and args[0] in ("--version", "-V"):
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            print(f"duckdrive {version('duckdrive')}")
+        except PackageNotFoundError:  # a checkout on sys.path, not installed
+            print("duckdrive (not installed: run `make install`)")
+        return 0
     if not args or args[0] in ("-h", "--help", "help"):
         print(usage(), file=sys.stdout if args else sys.stderr)
         return 0 if args else 2

@@ -195,3 +195,24 @@ def test_folders_of_dead_processes_are_removed_those_of_live_ones_kept(tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([
         f"duckdrive_scene_{os.getpid()}_cd34", "duckdrive_scene_ef56", "other_1_x",
         f"duckdrive_scene_{dead_pid}_file"])
+
+
+def test_progress_off_a_terminal_is_plain_periodic_lines(monkeypatch, caplog):
+    """A bar written into a log file would be carriage-return lines: off a terminal, progress
+    is one plain line per interval and one at the end."""
+    import logging
+
+    from driving import progress
+
+    monkeypatch.setattr(progress, "on_terminal", lambda: False)
+    clock = iter(range(0, 10_000, 7))
+    monkeypatch.setattr(progress.time, "monotonic", lambda: float(next(clock)))
+    with caplog.at_level(logging.INFO, logger="progress"):
+        with progress.bar(total=100, desc="collect", unit="frame", every_s=20) as bar:
+            for _ in range(100):
+                bar.update(1)
+    lines = [r.getMessage() for r in caplog.records]
+    assert lines and all("\r" not in line for line in lines)
+    assert lines[-1].startswith("collect: 100/100 frame (100 %)") and lines[-1].endswith("(done)")
+    assert 10 <= len(lines) <= 60  # about every 20 s of a 700-1400 s loop, not every update
+    assert progress.bar(total=5, disable=True).line().startswith("progress: 0/5")

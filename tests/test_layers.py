@@ -21,7 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = [
-    ("driving.files", "driving.checkpoint"),
+    ("driving.files", "driving.checkpoint", "driving.progress"),
     ("rewards", "autoencoder.model", "autoencoder.data"),
     ("driving.world",),
     ("driving.sim",),

@@ -27,3 +27,10 @@ def set_torch_threads(num_threads, where: str) -> None:
     import torch
 
     torch.set_num_threads(num_threads)
+
+
+def apply_map(cfg) -> None:
+    """The `map=` shorthand every command takes: it sets env.kwargs.map where it is given."""
+    chosen = cfg.get("map")
+    if chosen is not None:
+        cfg.env.kwargs.map = str(chosen)

@@ -43,6 +43,9 @@ def _value(text: str) -> int | tuple[int, ...] | str:
 
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
+    if any(a in ("--help", "-h") for a in argv):
+        print(__doc__)
+        return 0
     if not argv or argv[0] not in SUITES:
         sys.exit(f"usage: {Path(sys.argv[0]).name} {{{'|'.join(SUITES)}}} [out=PATH]")
     suite = argv[0]

@@ -11,9 +11,11 @@ import hydra
 from omegaconf import DictConfig
 
 from driving.commands import CONFIG_PATH
+from driving.commands.help import explained
 from driving.training.collect import collect
 
 
+@explained("collect")
 @hydra.main(config_path=CONFIG_PATH, config_name="collect", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     collect(cfg)

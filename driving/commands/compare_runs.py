@@ -10,10 +10,12 @@ from omegaconf import DictConfig
 
 from driving.analysis.report import write_report
 from driving.commands import CONFIG_PATH
+from driving.commands.help import explained
 
 log = logging.getLogger("compare_runs")
 
 
+@explained("compare")
 @hydra.main(config_path=CONFIG_PATH, config_name="compare", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     runs = list(cfg.runs) if not isinstance(cfg.runs, str) else [cfg.runs]

@@ -15,8 +15,10 @@ from omegaconf import DictConfig
 
 from driving.analysis.evaluation import evaluate_policy
 from driving.commands import CONFIG_PATH, set_torch_threads
+from driving.commands.help import explained
 
 
+@explained("evaluate")
 @hydra.main(config_path=CONFIG_PATH, config_name="evaluate", version_base="1.3")
 def main(cfg: DictConfig) -> float:
     set_torch_threads(cfg.get("num_threads"), "conf/evaluate.yaml")

@@ -21,6 +21,7 @@ import numpy as np
 from omegaconf import DictConfig
 
 from driving.commands import CONFIG_PATH
+from driving.commands.help import explained
 from driving.files import atomic_write, write_text
 from driving.sim.textures import ground_texture
 from driving.sim.topdown import TopDown
@@ -132,6 +133,7 @@ def generate(cfg: DictConfig) -> list[Path]:
     return paths
 
 
+@explained("maps")
 @hydra.main(config_path=CONFIG_PATH, config_name="maps", version_base="1.3")
 def run(cfg: DictConfig) -> None:
     if cfg.action == "list":

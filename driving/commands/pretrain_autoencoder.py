@@ -14,10 +14,12 @@ from omegaconf import DictConfig
 
 from autoencoder.pretrain import pretrain
 from driving.commands import CONFIG_PATH
+from driving.commands.help import explained
 
 log = logging.getLogger("pretrain")
 
 
+@explained("pretrain")
 @hydra.main(config_path=CONFIG_PATH, config_name="pretrain", version_base="1.3")
 def main(cfg: DictConfig) -> float:
     result = pretrain(cfg, HydraConfig.get().runtime.output_dir)

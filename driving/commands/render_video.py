@@ -21,6 +21,7 @@ from omegaconf import DictConfig
 
 from driving.analysis.trace import EpisodeTrace
 from driving.commands import CONFIG_PATH, set_torch_threads
+from driving.commands.help import explained
 from driving.experts import ExpertPolicy
 from driving.files import write_text
 from driving.training.factory import load_policy, make_env, plain
@@ -42,6 +43,7 @@ def policy_and_env(cfg: DictConfig):
     return policy, policy.make_env("rgb_array", **overrides)
 
 
+@explained("render")
 @hydra.main(config_path=CONFIG_PATH, config_name="render_video", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     set_torch_threads(cfg.get("num_threads"), "conf/render_video.yaml")

@@ -15,6 +15,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from driving.analysis.results import write_report
 from driving.commands import CONFIG_PATH, set_torch_threads
+from driving.commands.help import explained
 
 log = logging.getLogger("results_report")
 PROSE_KEYS = ("notes", "conclusions")
@@ -48,6 +49,7 @@ def _plain(node):
     return None if node is None else OmegaConf.to_container(node, resolve=True)
 
 
+@explained("results")
 @hydra.main(config_path=CONFIG_PATH, config_name="results", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     set_torch_threads(cfg.get("num_threads"), "the results config")

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
-from tqdm.auto import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from autoencoder.data import (
@@ -29,6 +28,7 @@ from autoencoder.data import (
     write_manifest,
     write_shard,
 )
+from driving.progress import bar as progress_bar
 from driving.training.factory import make_env
 
 log = logging.getLogger("collect")
@@ -129,7 +129,7 @@ def collect(cfg: DictConfig) -> dict[str, Any]:
             envs[name] = make_env(env_cfg, None, cfg.obs)
     controller = instantiate(c.controller)
     try:
-        with logging_redirect_tqdm(), tqdm(total=total, initial=min(start * size, total),
+        with logging_redirect_tqdm(), progress_bar(total=total, initial=min(start * size, total),
                                            unit="frame", desc="collect",
                                            disable=not c.progress) as bar:
             for k in range(start, n_shards):

@@ -75,13 +75,14 @@ def evaluate(env: Any, policy: Policy, episodes: int, seed: int,
     progress: a label for a progress bar over the episodes (None: no bar; 20 episodes of
     1000 rendered steps take minutes).
     """
-    from tqdm import tqdm
     from tqdm.contrib.logging import logging_redirect_tqdm
+
+    from driving.progress import bar as progress_bar
 
     metrics = metrics_for(env)
     starts = starts if starts is not None else metrics.starts(env, int(episodes), int(seed))
     records = []
-    with logging_redirect_tqdm(), tqdm(starts, desc=progress, unit="episode", leave=False,
+    with logging_redirect_tqdm(), progress_bar(starts, desc=progress, unit="episode", leave=False,
                                        disable=progress is None, dynamic_ncols=True) as bar:
         for k, start in enumerate(bar):
             on_step, on_reset = on_episode(k) if on_episode is not None else (None, None)

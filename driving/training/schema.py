@@ -208,6 +208,9 @@ class AlgoConfig:
 
 @dataclass
 class RunSchema:
+    map: str | None = None
+    """Shorthand for env.kwargs.map (a shipped map name or a path), as evaluate and render take it;
+    null: the env config's."""
     seed: int = 0
     """Seeds torch, numpy, python, the envs' resets and the replay."""
     device: str = "cpu"

@@ -51,7 +51,6 @@ import numpy as np
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
-from tqdm import tqdm
 from tqdm.contrib.logging import logging_redirect_tqdm
 
 from driving import checkpoint
@@ -65,6 +64,7 @@ from driving.files import (
     remove_orphan_temporaries,
     write_text,
 )
+from driving.progress import bar as progress_bar
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
@@ -318,7 +318,7 @@ class Workspace:
         self.update_stats = _Averages()
         owed = 0.0
         start_steps, loop_t0 = int(t.start_steps), time.perf_counter()
-        with logging_redirect_tqdm(), tqdm(total=total, initial=self.step, unit="step",
+        with logging_redirect_tqdm(), progress_bar(total=total, initial=self.step, unit="step",
                                            disable=not t.progress, mininterval=1.0,
                                            dynamic_ncols=True) as bar:
             while self.step < total:
