@@ -116,3 +116,50 @@ def test_episode_trace_plots_the_lane_world_steps(tmp_path):
                              "lane_angle": 0.1, "v": 0.5, "omega": 0.2}, 0.0, 0.0)
     assert trace.save(tmp_path / "t.png").stat().st_size > 1000
     assert EpisodeTrace().save(tmp_path / "none.png") is None  # no lane steps, no plot
+
+
+def test_table_sorts_numbers_by_value_and_adds_a_mean_row_and_the_criterion(tmp_path):
+    from driving.analysis.report import markdown_table
+
+    sweep = tmp_path / "sweep"
+    for k, (beta, seed, ret) in enumerate([(10, 0, 1.0), (3, 0, 2.0), (3, 1, 4.0), (10, 1, 3.0)]):
+        fake_run(sweep / str(k), [f"reward.beta={beta}", f"seed={seed}"], [ret],
+                 {"criterion": "clean_net_lane_distance_m", "laps": float(seed)})
+    lines = markdown_table(find_runs([sweep])).splitlines()
+    labels = [line.split(" | ")[0] for line in lines[2:]]
+    assert labels == ["| `reward.beta=3`"] * 3 + ["| `reward.beta=10`"] * 3  # 3 before 10
+    head = lines[0]
+    assert "criterion" in head
+    mean3 = lines[4].split(" | ")
+    assert mean3[1] == "mean of 2" and "clean_net_lane_distance_m" in lines[4]
+    assert " 3 " in lines[4] and " 0.5 " in lines[4]  # mean return (2 + 4) / 2, mean laps
+
+
+def test_the_controller_reference_is_evaluated_as_each_run_was(tmp_path):
+    """One reference row per distinct evaluation setting, each with that run's own episode
+    length and reward (it used the env's 500 steps and the first run's reward)."""
+    from hydra import compose, initialize_config_dir
+
+    import driving.training.schema  # noqa: F401
+    from driving.training.workspace import Workspace
+
+    root = Path(__file__).resolve().parents[1]
+    base = ["obs=state", "env.kwargs.map=loop", "train.total_steps=40", "train.start_steps=20",
+            "eval.every=40", "eval.episodes=1", "eval.final_episodes=0", "checkpoint.every=40",
+            "logger=none", "train.progress=false", "replay.save=false"]
+    for name, extra in (("short", ["eval.max_episode_steps=30"]),
+                        ("lane", ["eval.max_episode_steps=45", "reward=lane"])):
+        with initialize_config_dir(str(root / "conf"), version_base="1.3"):
+            cfg = compose("train", overrides=[*base, *extra])
+        Workspace(cfg, run_dir=tmp_path / "runs" / name).train()
+    text = write_report([tmp_path / "runs"], tmp_path / "out", reference="controller").read_text()
+    rows = [line for line in text.splitlines() if "PD controller" in line]
+    assert len(rows) == 2
+    assert {line.split("as ")[1].split(")")[0] for line in rows} == {"short", "lane"}
+    from driving.analysis.report import controller_reference
+
+    runs = {r.path.name: r for r in find_runs([tmp_path / "runs"])}
+    short, lane = controller_reference(runs["short"]), controller_reference(runs["lane"])
+    # the PD expert drives every step: its episodes last the run's own evaluation limit
+    assert short["episode_length"] == 30 and lane["episode_length"] == 45
+    assert short["terminated"] == 0 and lane["terminated"] == 0
