@@ -184,7 +184,7 @@ def s_bodies() -> int:
     return SharedClient.client.getNumBodies()
 
 
-def test_the_ground_is_the_map_tiles_and_floor_blocks_covering_its_square_once():
+def test_the_ground_is_road_tiles_and_blocks_of_each_kind_covering_its_square_once():
     m = _loop(7, 2, margin=1)
     g = ground_texture(m, 8)
     n = g.side // g.px_per_tile
@@ -193,8 +193,15 @@ def test_the_ground_is_the_map_tiles_and_floor_blocks_covering_its_square_once()
         c, r = round((piece.x - g.x0) / m.tile_size), round((piece.y - g.y0) / m.tile_size)
         cover[r:r + piece.span, c:c + piece.span] += 1
         assert piece.span & (piece.span - 1) == 0  # a power of two: a bounded set of shapes
+        for dr in range(piece.span):  # every tile under a piece is of the piece's kind
+            for dc in range(piece.span):
+                i, j = c + dc - g.margin_tiles, m.height - 1 - (r + dr - g.margin_tiles)
+                t = m.tile(i, j)
+                want = ("floor", "-") if t is None else tile_look(t)
+                assert (piece.kind, piece.orientation) == want
     assert (cover == 1).all()
-    assert len(ground_pieces(m, g)) < n * n / 2
+    road = sum(t.drivable for row in m.tiles for t in row)
+    assert len(ground_pieces(m, g)) < road + (n * n - road) / 2
 
 
 def test_the_ground_image_lays_out_the_same_tile_textures_the_camera_draws():

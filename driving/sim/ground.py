@@ -1,4 +1,4 @@
-"""A map's ground as pieces: one quad per map tile and square floor blocks around it.
+"""A map's ground as pieces: one quad per road tile, square blocks of every other kind.
 
 Every piece is drawn with one of a fixed set of textures (a tile kind and
 orientation, driving/sim/textures.py), loaded once per client, so a new map adds
@@ -36,26 +36,34 @@ class GroundPiece:
 
 
 def ground_pieces(m: Map, ground: GroundTexture) -> list[GroundPiece]:
-    """The map's tiles, then the rest of the ground square covered by aligned floor blocks whose
-    sides are powers of two tiles (largest first), so a map of n tiles a side needs O(n) blocks.
-    A baked ground is one piece, the whole square, its texture named by the map's tiles."""
+    """The map's road tiles one piece each; every other kind (the floor around the map included)
+    in aligned square blocks whose sides are powers of two tiles, largest first, so a map of n
+    tiles a side needs O(n) blocks of each kind (a block of a kind without markings draws what
+    its tiles would). A baked ground is one piece, the whole square, named by the map's tiles."""
     ts, margin = m.tile_size, ground.margin_tiles
     n = ground.side // ground.px_per_tile
     if ground.style == "baked":
         tiles = repr((ts, [[(t.kind, t.orientation) for t in row] for row in m.tiles], ground.margin_tiles))
         return [GroundPiece("baked", hashlib.sha1(tiles.encode()).hexdigest()[:16], n,
                             ground.x0, ground.y0)]
-    pieces = [GroundPiece(*tile_look(t), 1, t.i * ts, (m.height - 1 - t.j) * ts)
-              for row in m.tiles for t in row]
-    covered = np.zeros((n, n), bool)  # [row from the south, column], in tiles of the square
-    covered[margin:margin + m.height, margin:margin + m.width] = True
+    kinds = np.full((n, n), "floor", dtype=object)  # [row from the south, column] of the square
+    pieces = []
+    for row in m.tiles:
+        for t in row:
+            r, c = margin + m.height - 1 - t.j, margin + t.i
+            if t.drivable:
+                kinds[r, c] = None
+                pieces.append(GroundPiece(*tile_look(t), 1, t.i * ts, (m.height - 1 - t.j) * ts))
+            else:
+                kinds[r, c] = t.kind
     span = 1 << (n.bit_length() - 1)
     while span >= 1:
         for r in range(0, n - span + 1, span):
             for c in range(0, n - span + 1, span):
-                if not covered[r:r + span, c:c + span].any():
-                    covered[r:r + span, c:c + span] = True
-                    pieces.append(GroundPiece("floor", "-", span, ground.x0 + c * ts, ground.y0 + r * ts))
+                kind = kinds[r, c]
+                if kind is not None and (kinds[r:r + span, c:c + span] == kind).all():
+                    kinds[r:r + span, c:c + span] = None
+                    pieces.append(GroundPiece(kind, "-", span, ground.x0 + c * ts, ground.y0 + r * ts))
         span //= 2
     return pieces
 
