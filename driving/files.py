@@ -397,3 +397,13 @@ def remove_dead_process_folders(prefix: str, parent: str | os.PathLike | None = 
                     "their cleanup): %s", len(removed), parent / prefix,
                     ", ".join(p.name for p in removed))
     return removed
+
+
+def loadavg() -> str:
+    """/proc/loadavg as the kernel writes it ("n/a" where there is none): every figure of time
+    carries it, since this machine is shared and noisy."""
+    try:
+        with open("/proc/loadavg") as f:
+            return f.read().strip()
+    except OSError:
+        return "n/a"

@@ -80,7 +80,7 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     stale = write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "")
     assert "| tiny state | 2 |" in stale.read_text() and "net lane m" in stale.read_text()
     row = next(line for line in stale.read_text().splitlines() if line.startswith("| tiny state"))
-    assert row.split(" | ")[7] == "-"  # the net lane m cell of the two seeds
+    assert row.split(" | ")[9] == "-"  # the net lane m cell of the two seeds
     write_report(tmp_path / "runs", tmp_path / "out", rows, protocol, [], [], False, "t", "",
                  refresh_missing_metrics=True)
     assert "net_lane_distance_m" in json.loads(cache.read_text())["summary"]  # rerun
@@ -95,7 +95,7 @@ def test_report_evaluates_every_seed_once_and_caches_it(tmp_path):
     assert math.isnan(turned_back({"episodes": [{"lane_distance_m": 1.0}]}))
     fresh = next(line for line in (tmp_path / "out" / "README.md").read_text().splitlines()
                  if line.startswith("| tiny state"))
-    assert fresh.split(" | ")[8] == "0% ± 0"  # the state agent never turns back
+    assert fresh.split(" | ")[10] == "0% ± 0"  # the state agent never turns back
     assert "laps without termination" in table({"r": [{"summary": {
         "success": 1.0, "lane_distance_m": 2.0, "terminated": 0.0, "mean_abs_lateral_m": 0.01,
         "mean_abs_omega": 0.5, "episode_return": 3.0}}]})
@@ -231,3 +231,28 @@ def test_every_run_a_report_reads_has_the_command_that_made_it(report):
                for f in runs}
     assert folders
     assert sorted(f for f in folders if not any(p.fullmatch(f) for p in named)) == []
+
+
+def test_time_to_first_clean_lap_from_records_or_the_log(tmp_path):
+    from driving.analysis.results import _first_lap_cells, first_clean_lap
+
+    logged = tmp_path / "logged"
+    logged.mkdir()
+    (logged / "eval.jsonl").write_text("\n".join(json.dumps(r) for r in [
+        {"step": 5000, "success": 0.4, "train_wall_min": 2.0},
+        {"step": 10000, "success": 1.0, "train_wall_min": 4.5, "loadavg": "3.1 2.0 1.0 1/2 3"},
+        {"step": 15000, "success": 1.0, "train_wall_min": 7.0}]) + "\n")
+    old = tmp_path / "old"  # a run from before the minutes were recorded: its log has them
+    old.mkdir()
+    (old / "eval.jsonl").write_text(json.dumps({"step": 5000, "success": 1.0}) + "\n")
+    (old / "train.log").write_text(
+        "[2026-12-01 10:00:00,000][driving.training.replay][INFO] - replay: 10 slots of (3,)\n"
+        "[2026-12-01 10:03:00,000][driving.training.workspace][INFO] - eval at step 5000: x\n")
+    never = tmp_path / "never"
+    never.mkdir()
+    (never / "eval.jsonl").write_text(json.dumps({"step": 5000, "success": 0.0}) + "\n")
+    assert first_clean_lap(logged) == {"step": 10000, "wall_min": 4.5, "loadavg": "3.1 2.0 1.0 1/2 3"}
+    assert first_clean_lap(old)["wall_min"] == pytest.approx(3.0)
+    assert first_clean_lap(never) is None
+    cells = _first_lap_cells([{"first_clean_lap": first_clean_lap(p)} for p in (logged, old, never)])
+    assert cells == ("7500 (5000-10000) [2 of 3]", "3.8 (3.0-4.5)")

@@ -514,3 +514,21 @@ def test_a_stop_during_an_evaluation_ends_it_and_the_resume_runs_it_once(tmp_pat
     assert state["step"] == 200 and state["eval_owed_step"] == 200
     Workspace(config(*END, "eval.episodes=3", "train.resume=true"), run_dir=tmp_path).train()
     assert _eval_steps(tmp_path) == [200, 400, 500]
+
+
+def test_time_to_the_first_clean_lap_is_logged_and_survives_a_resume(tmp_path):
+    """Every evaluation record carries the training wall minutes and the load; the first one in
+    which every episode succeeds records its step and minutes, and a resume keeps them."""
+    args = ("train.total_steps=60", "train.start_steps=20", "eval.every=20", "eval.episodes=1",
+            "eval.final_episodes=0", "checkpoint.every=20", "replay.save=true")
+    Workspace(config(*args), run_dir=tmp_path).train()
+    evals = read(tmp_path / "eval.jsonl")
+    assert all(e["train_wall_min"] > 0 and e["loadavg"] for e in evals)
+    assert [e["train_wall_min"] for e in evals] == sorted(e["train_wall_min"] for e in evals)
+    first = next((e for e in evals if e["success"] == 1.0), None)  # pendulum: not terminated
+    assert first is not None and first["first_clean_lap_step"] == first["step"]
+    assert all(e["first_clean_lap_step"] == first["step"] for e in evals[evals.index(first):])
+    Workspace(config(*args[1:], "train.total_steps=80", "train.resume=true"), run_dir=tmp_path).train()
+    last = read(tmp_path / "eval.jsonl")[-1]
+    assert last["step"] == 80 and last["first_clean_lap_step"] == first["step"]
+    assert last["train_wall_min"] > evals[-1]["train_wall_min"]  # the resume adds to it

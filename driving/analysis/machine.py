@@ -2,11 +2,6 @@
 
 from __future__ import annotations
 
+from driving.files import loadavg
 
-def loadavg() -> str:
-    """/proc/loadavg as the kernel writes it ("n/a" where there is none)."""
-    try:
-        with open("/proc/loadavg") as f:
-            return f.read().strip()
-    except OSError:
-        return "n/a"
+__all__ = ["loadavg"]

@@ -196,6 +196,66 @@ def evaluate_expert(env_cfg: dict, protocol: dict, map_name: str | None = None,
     return {"summary": summary, "episodes": records}
 
 
+def first_clean_lap(run: Path) -> dict[str, Any] | None:
+    """The run's first training-time evaluation in which every episode lapped cleanly (success
+    1): {step, wall_min, loadavg}; wall_min from the record (runs since it was logged) or from
+    the run's log, None where neither has it (an archive without the log). None: none lapped."""
+    records = read_jsonl(run / "eval.jsonl") if (run / "eval.jsonl").exists() else []
+    first = next((e for e in records if e.get("success") == 1.0), None)
+    if first is None:
+        return None
+    step = int(first["step"])
+    wall = first.get("first_clean_lap_wall_min", first.get("train_wall_min"))
+    if wall is None:
+        wall = _log_minutes_at(run, f"eval at step {step}:")
+    return {"step": step, "wall_min": wall, "loadavg": first.get("loadavg")}
+
+
+def _log_minutes_at(run: Path, marker: str) -> float | None:
+    """Training minutes from the run's log start to the first line holding `marker`, the pauses
+    between a stop and its resume left out (the log's segments, as report.wall_minutes)."""
+    from datetime import datetime
+
+    total = 0.0
+    for log_file in sorted(run.glob("*.log")):
+        start = last = None
+        for line in log_file.read_text(errors="replace").splitlines():
+            try:
+                stamp = datetime.strptime(line[1:24], "%Y-%m-%d %H:%M:%S,%f")
+            except ValueError:
+                continue
+            if start is None or ("- replay: " in line and " slots of " in line):
+                if start is not None and last is not None:
+                    total += (last - start).total_seconds()
+                start = stamp
+            last = stamp
+            if marker in line:
+                return (total + (stamp - start).total_seconds()) / 60
+    return None
+
+
+def _median_range(values: list[float], fmt: str) -> str:
+    """Median across seeds and the range: `12.0 (8.0-15.0)`; one value alone; '-' for none."""
+    v = [float(x) for x in values if x is not None]
+    if not v:
+        return "-"
+    if len(v) == 1:
+        return fmt.format(v[0])
+    return f"{fmt.format(float(np.median(v)))} ({fmt.format(min(v))}-{fmt.format(max(v))})"
+
+
+def _first_lap_cells(results: list[dict]) -> tuple[str, str]:
+    """First clean-lap evaluation: steps and wall minutes, median (range) over the seeds that
+    lapped, with how many did where not all."""
+    laps = [r.get("first_clean_lap") for r in results]
+    got = [x for x in laps if x]
+    if not got:
+        return "never", "-"
+    share = "" if len(got) == len(laps) else f" [{len(got)} of {len(laps)}]"
+    return (_median_range([x["step"] for x in got], "{:.0f}") + share,
+            _median_range([x["wall_min"] for x in got if x.get("wall_min") is not None], "{:.1f}"))
+
+
 def _cell(values: list[float], fmt: str) -> str:
     mean, half = interval(values)
     if math.isnan(mean):
@@ -253,8 +313,10 @@ def table(rows: dict[str, list[dict]]) -> str:
     """Rows of evaluation summaries (one per seed) -> Markdown, mean ± 95 % interval."""
     names = [c[1] for c in COLUMNS]
     at = names.index("net lane m") + 1
-    head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min", *names[:at], "turned back",
-            *names[at:]]
+    timed = any("first_clean_lap" in r for rs in rows.values() for r in rs)
+    head = ["row", "seeds", "budget (steps)", "best.pt at", "wall min",
+            *(["first clean lap at (steps)", "first clean lap (min)"] if timed else []),
+            *names[:at], "turned back", *names[at:]]
     lines = md_head(head)
     for name, results in rows.items():
         budget = _budget(results)
@@ -266,7 +328,8 @@ def table(rows: dict[str, list[dict]]) -> str:
                  for key, _, fmt in COLUMNS]
         cells[0] += _per_seed([r["summary"] for r in results])
         cells.insert(at, _cell([turned_back(r) for r in results], "{:.0%}"))
-        lines.append(md_row([name, len(results), budget, best_at, wall, *cells]))
+        first = list(_first_lap_cells(results)) if timed else []
+        lines.append(md_row([name, len(results), budget, best_at, wall, *first, *cells]))
     return "\n".join(lines)
 
 
@@ -475,7 +538,8 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
     if not rows:
         raise FileNotFoundError(f"no run of the report config's rows under runs_root={runs_root} "
                                 f"or in {archive}")
-    results = {name: [evaluate_run(r, protocol, require=require) for r in runs]
+    results = {name: [{**evaluate_run(r, protocol, require=require),
+                       "first_clean_lap": first_clean_lap(r)} for r in runs]
                for name, runs in rows.items()}
     env_cfg, reward_cfg = _expert_env(rows, results)
     results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol, reward_cfg=reward_cfg)]

@@ -60,6 +60,7 @@ from driving.files import (
     FolderLockedError,
     atomic_write,
     file_sha256,
+    loadavg,
     remove_dead_process_folders,
     remove_orphan_temporaries,
     write_text,
@@ -223,6 +224,11 @@ class Workspace:
         self.last_eval, self.best_score = math.nan, -math.inf
         self.last_eval_step = -1
         self.finished = False  # the final evaluation is done and saved (see finish)
+        # Wall time of training summed over this run's processes (a resume adds to the saved
+        # one), and the first evaluation in which every episode lapped cleanly (success 1):
+        # time to a driving agent, the headline of issue 38.
+        self.wall_before_s, self._wall_t0 = 0.0, time.perf_counter()
+        self.milestones: dict[str, Any] = {}
         # What latest.pt holds now (see _state_key): a save that would write the same is
         # skipped. None: latest.pt is unknown or unreadable.
         self._saved: tuple[int, int, bool, int] | None = None
@@ -457,11 +463,22 @@ class Workspace:
         video_path = self.video.save()
         score = float(summary.get(self.criterion, math.nan))
         self.last_eval, self.last_eval_step = score, self.step
+        wall_min, load = self.train_wall_s() / 60, loadavg()
+        if not final:
+            if summary.get("success") == 1.0 and "first_clean_lap_step" not in self.milestones:
+                self.milestones.update(first_clean_lap_step=self.step,
+                                       first_clean_lap_wall_min=wall_min,
+                                       first_clean_lap_loadavg=load)
+                log.info("first evaluation in which every episode laps cleanly: step %d, "
+                         "%.1f min of training (load %s)", self.step, wall_min, load)
+            if score > self.best_score:
+                self.milestones.update(best_step=self.step, best_wall_min=wall_min)
         if not final and score > self.best_score:
             self.best_score = score
             self.save(self.best_path, quiet=True)
         summary = {**summary, "criterion": self.criterion, "score": score,
-                   "best_score": self.best_score, "eval_wall_s": time.perf_counter() - t0}
+                   "best_score": self.best_score, "eval_wall_s": time.perf_counter() - t0,
+                   "train_wall_min": wall_min, "loadavg": load, **self.milestones}
         if video_path is not None:
             summary["video"] = str(video_path.relative_to(self.run_dir))
         if not final:  # the final evaluation's record is results.json
@@ -491,6 +508,10 @@ class Workspace:
         return self.last_eval
 
     # -- checkpoints ----------------------------------------------------------------------
+    def train_wall_s(self) -> float:
+        """Seconds of training wall time, this process's plus the saved runs' before it."""
+        return self.wall_before_s + (time.perf_counter() - self._wall_t0)
+
     def save(self, path: Path | None = None, quiet: bool = False) -> Path:
         payload = {
             "agent": self.agent.state_dict(),
@@ -507,6 +528,8 @@ class Workspace:
             "finished": self.finished,
             "eval_owed_step": self._owed_eval_step,
             "job_id": self.job_id,  # a requeued job resumes the checkpoints it saved
+            "train_wall_s": self.train_wall_s(),
+            "milestones": dict(self.milestones),
         }
         latest = path is None
         path = checkpoint.save(path or self.checkpoint_path, payload,
@@ -558,6 +581,8 @@ class Workspace:
                 self.warmup_rng.bit_generator.state = state["warmup_rng"]
             self.finished = bool(state.get("finished", False))
             self._owed_eval_step = int(state.get("eval_owed_step", -1))
+            self.wall_before_s, self._wall_t0 = float(state.get("train_wall_s", 0.0)), time.perf_counter()
+            self.milestones = dict(state.get("milestones") or {})
         self._latest_is_bad = path != self.checkpoint_path
         self._saved = None if self._latest_is_bad else self._state_key()
         if self.replay_path.exists():
