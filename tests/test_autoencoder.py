@@ -277,7 +277,7 @@ def test_a_lane_head_is_trained_with_the_reconstruction_and_kept_in_the_checkpoi
 
     runs = {}
     for weight in (0.0, 1.0):
-        cfg = compose_cfg("pretrain", f"pretrain.data_dir={frames_dir}", "pretrain.epochs=3",
+        cfg = compose_cfg("pretrain", f"pretrain.data_dir={frames_dir}", "pretrain.epochs=6",
                           "pretrain.batch_size=16", "pretrain.lr=2e-3", "pretrain.progress=false",
                           "pretrain.num_threads=1", "logger=none", f"pretrain.lane_head_weight={weight}",
                           "pretrain.probe_frames=150")

@@ -175,3 +175,21 @@ def test_registered_names_pass():
               "env": {"id": "duckdrive/LaneFollowing-v0"},
               "train": {"warmup": {"expert": {"_target_": "driving.experts.LaneFollowingController"}}}}
     assert check_config(config, "ckpt.pt") == config
+
+
+def test_a_lane_run_saved_before_render_ground_is_evaluated_on_the_ground_it_saw():
+    from driving.training.factory import run_env
+
+    config = {"env": {"id": "duckdrive/LaneFollowing-v0", "kwargs": {"map": "loop", "render": {}}},
+              "obs": {"kind": "state"}}
+    env = run_env(config, Path("."))
+    try:
+        assert env.unwrapped.render_params.ground == "baked"
+    finally:
+        env.close()
+    config["env"]["kwargs"]["render"] = {"ground": "tiles"}
+    env = run_env(config, Path("."))
+    try:
+        assert env.unwrapped.render_params.ground == "tiles"
+    finally:
+        env.close()

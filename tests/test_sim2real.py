@@ -89,10 +89,11 @@ def test_distractors_stand_off_the_road():
 
 def test_a_closed_randomised_scene_comes_back_to_the_next_env_with_its_own_look():
     rnd = {"enabled": True}  # no distractors: the plain env reuses the very same pooled bodies
-    e = gym.make(ENV_ID, map="large_loop", randomize=rnd)
+    baked = {"ground": "baked"}  # the reference's ground (tests/test_sim2real_reference.py)
+    e = gym.make(ENV_ID, map="large_loop", randomize=rnd, render=baked)
     e.reset(seed=0)
     e.close()
-    plain = gym.make(ENV_ID, map="large_loop")
+    plain = gym.make(ENV_ID, map="large_loop", render=baked)
     obs, _ = plain.reset(seed=0)
     plain.close()
     assert np.array_equal(obs, np.load(REFERENCE)["egl_reset"])
@@ -267,6 +268,7 @@ def test_the_configs_knobs_are_off_and_the_held_out_set_builds():
 
     cfg = yaml.safe_load(CONF.read_text())
     kwargs = lane_env_node()["kwargs"]  # what conf/env/lane_following.yaml composes to
+    kwargs = {**kwargs, "render": {**kwargs["render"], "ground": "baked"}}  # the reference's
     e = gym.make(ENV_ID, **kwargs)
     obs, _ = e.reset(seed=0)
     e.close()

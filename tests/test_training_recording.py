@@ -34,7 +34,8 @@ def read(path: Path) -> list[dict]:
 
 RECORDED_DEFAULTS = ["obs=pixels", "reward=lane", "env.kwargs.wheel_low=0.0",
                      "env.kwargs.wheel_high=1.0", "eval.final_episodes=0", "eval.seed=null",
-                     "eval.max_episode_steps=null", "replay.save=false"]
+                     "eval.max_episode_steps=null", "replay.save=false",
+                     "env.kwargs.render.ground=baked"]
 """The defaults the recording ran with, which its overrides did not need to name (the defaults
 are the state recipe's now)."""
 

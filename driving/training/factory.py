@@ -150,6 +150,11 @@ def run_env(config: dict, run_dir: Path, render_mode: str | None = None,
     """A saved run's env from its resolved config (env_kwargs and max_episode_steps override it)."""
     env_cfg = dict(config["env"])
     saved = dict(env_cfg.get("kwargs") or {})
+    if env_cfg.get("id") == "duckdrive/LaneFollowing-v0":
+        render = dict(saved.get("render") or {})
+        if "ground" not in render:
+            # saved before render.ground existed: it trained on the ground baked per map
+            saved["render"] = {**render, "ground": "baked"}
     if ("map" in env_kwargs and env_kwargs["map"] != saved.get("map")
             and saved.get("start_pose") is not None and "start_pose" not in env_kwargs):
         # the pose the run started from belongs to its own map: on another, draw the starts
