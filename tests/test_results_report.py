@@ -256,3 +256,14 @@ def test_time_to_first_clean_lap_from_records_or_the_log(tmp_path):
     assert first_clean_lap(never) is None
     cells = _first_lap_cells([{"first_clean_lap": first_clean_lap(p)} for p in (logged, old, never)])
     assert cells == ("7500 (5000-10000) [2 of 3]", "3.8 (3.0-4.5)")
+
+
+def test_curve_panels_follow_the_grid_with_at_most_six_series():
+    from driving.analysis.results import PANEL_SERIES, curve_panels
+
+    rows = [f"row {k}" for k in range(15)]
+    grid = {"raw CNN": {"lane": "row 0", "tile": "row 1"}, "encoded": {"lane": "row 2"}}
+    panels = curve_panels(rows, grid)
+    assert panels[0] == ("raw CNN", ["row 0", "row 1"]) and panels[1] == ("encoded", ["row 2"])
+    assert all(len(names) <= PANEL_SERIES for _, names in panels)
+    assert sorted(n for _, names in panels for n in names) == sorted(rows)  # each row once

@@ -239,7 +239,7 @@ def _median_range(values: list[float], fmt: str) -> str:
     v = [float(x) for x in values if x is not None]
     if not v:
         return "-"
-    if len(v) == 1:
+    if len(v) == 1 or min(v) == max(v):
         return fmt.format(v[0])
     return f"{fmt.format(float(np.median(v)))} ({fmt.format(min(v))}-{fmt.format(max(v))})"
 
@@ -398,44 +398,73 @@ def ablation_table(runs_root: Path, cells: dict[str, list[str]], threshold: floa
     return "\n".join(lines)
 
 
-CURVE_KEYS = (("episode_return", "eval return"), ("lane_distance_m", "eval lane metres per episode"),
-              ("net_lane_distance_m", "eval net lane metres per episode"))
-"""The learning curves' panels (a row whose evaluations lack a key, older than the metric,
-is left out of that panel)."""
+CURVE_KEYS = (("net_lane_distance_m", "net lane metres per episode"),
+              ("lane_distance_m", "lane metres per episode"), ("episode_return", "eval return"))
+"""What the learning curves draw, the first key every run of the row has (older runs predate
+the net lane metres)."""
+PANEL_SERIES = 6
+"""At most this many rows in one panel of the curves (small multiples, not 25 lines on one axis)."""
 
 
-def curves(rows: dict[str, list[Path]], out_png: Path) -> None:
-    """Eval return, lane metres and net lane metres against env steps: mean and 95 % band
-    across seeds."""
+def curve_panels(rows: list[str], grid: dict | None) -> list[tuple[str, list[str]]]:
+    """(title, row names) per panel: one per input of the grid (the paper's questions: that
+    input's rewards and settings), then the other rows in groups of PANEL_SERIES."""
+    panels, placed = [], set()
+    for title, cells in (grid or {}).items():
+        names = [n for n in dict.fromkeys(cells.values()) if n in rows]
+        if names:
+            panels.append((title, names[:PANEL_SERIES]))
+            placed.update(names[:PANEL_SERIES])
+    rest = [n for n in rows if n not in placed]
+    for k in range(0, len(rest), PANEL_SERIES):
+        part = rest[k:k + PANEL_SERIES]
+        panels.append(("other rows" if len(rest) <= PANEL_SERIES else
+                       f"other rows ({k // PANEL_SERIES + 1})", part))
+    return panels
+
+
+def curves(rows: dict[str, list[Path]], out_png: Path, grid: dict | None = None) -> None:
+    """Learning curves as small multiples: a panel per question (curve_panels), each row's mean
+    across seeds with its 95 % band, the legend under each panel."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(CURVE_KEYS), figsize=(5.5 * len(CURVE_KEYS), 4))
-    for i, (name, runs) in enumerate(rows.items()):
-        evals = [read_jsonl(r / "eval.jsonl") for r in runs]
-        evals = [e for e in evals if e]
-        if not evals:
-            continue
-        steps = sorted(set.intersection(*({int(x["step"]) for x in e} for e in evals)))
-        for ax, (key, _) in zip(axes, CURVE_KEYS, strict=True):  # a row keeps its colour in each
-            if not all(key in x for e in evals for x in e):
-                continue
-            series = [[next(x[key] for x in e if int(x["step"]) == s) for e in evals] for s in steps]
+    evals = {name: [e for e in (read_jsonl(r / "eval.jsonl") for r in runs) if e]
+             for name, runs in rows.items()}
+    evals = {name: e for name, e in evals.items() if e}
+    panels = curve_panels(list(evals), grid)
+    if not panels:
+        return
+    ncols = 2 if len(panels) > 1 else 1
+    nrows = math.ceil(len(panels) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(7.5 * ncols, 5.2 * nrows), squeeze=False)
+    for ax, (title, names) in zip(list(axes.flat)[:len(panels)], panels, strict=True):
+        labels = set()
+        for i, name in enumerate(names):
+            runs = evals[name]
+            key, label = next(((k, lab) for k, lab in CURVE_KEYS
+                               if all(k in x for e in runs for x in e)), CURVE_KEYS[-1])
+            labels.add(label)
+            steps = sorted(set.intersection(*({int(x["step"]) for x in e} for e in runs)))
+            series = [[next(x[key] for x in e if int(x["step"]) == st) for e in runs]
+                      for st in steps]
             mean_half = [interval(v) for v in series]
             mean = np.array([m for m, _ in mean_half])
             half = np.array([h for _, h in mean_half])
-            ax.plot(steps, mean, label=f"{name} (n={len(evals)})", color=f"C{i % 10}")
-            ax.fill_between(steps, mean - half, mean + half, alpha=0.2, color=f"C{i % 10}")
-    for ax, (_, label) in zip(axes, CURVE_KEYS, strict=True):
+            ax.plot(steps, mean, label=f"{name} (n={len(runs)})", color=f"C{i}", marker=".")
+            ax.fill_between(steps, mean - half, mean + half, alpha=0.15, color=f"C{i}")
+        ax.set_title(title, fontsize=10)
         ax.set_xlabel("environment steps")
-        ax.set_ylabel(label)
+        ax.set_ylabel(" / ".join(sorted(labels)))
         ax.grid(alpha=0.3)
-    axes[1].legend(fontsize=7)
-    fig.suptitle("mean and 95 % interval across seeds (training-time evaluations)", fontsize=9)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.axis("off")
+    fig.suptitle("training-time evaluations: mean across seeds and 95 % interval", fontsize=10)
     fig.tight_layout()
-    atomic_write(out_png, lambda f: fig.savefig(f, format="png", dpi=100))
+    atomic_write(out_png, lambda f: fig.savefig(f, format="png", dpi=90))
     plt.close(fig)
 
 
@@ -543,7 +572,7 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
                for name, runs in rows.items()}
     env_cfg, reward_cfg = _expert_env(rows, results)
     results["PD expert (reference)"] = [evaluate_expert(env_cfg, protocol, reward_cfg=reward_cfg)]
-    curves(rows, out / "curves.png")
+    curves(rows, out / "curves.png", grid)
     glance = ["## The comparison at a glance\n\nLaps without termination (mean ± 95 % "
               "interval, each seed in brackets) and net lane metres (in the start's "
               f"direction of travel) per {protocol['max_episode_steps']}-step episode, from the "
