@@ -29,7 +29,7 @@ from autoencoder.data import FrameDataset, batches
 from autoencoder.model import ConvAutoencoder, checkpoint_payload, lane_targets, to_input
 from driving import checkpoint
 from driving.agents.device import use_bf16
-from driving.files import write_text
+from driving.files import FolderLock, write_text
 from driving.progress import bar as progress_bar
 from driving.training.logger import Logger
 
@@ -156,9 +156,19 @@ def train_epoch(model, optimizer, frames_all, bar, device, bf16: bool, channels_
 
 
 def pretrain(cfg: DictConfig, run_dir: str | os.PathLike) -> dict[str, Any]:
-    """Train on cfg.pretrain.data_dir; return the per-epoch losses and the best checkpoint."""
-    p = cfg.pretrain
+    """Train on cfg.pretrain.data_dir; return the per-epoch losses and the best checkpoint.
+    One writer per run folder: a second pretraining into it is refused naming the holder."""
     run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    lock = FolderLock(run_dir, "run.lock").acquire()
+    try:
+        return _pretrain(cfg, run_dir)
+    finally:
+        lock.release()
+
+
+def _pretrain(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
+    p = cfg.pretrain
     (run_dir / "recon").mkdir(parents=True, exist_ok=True)
     if p.num_threads:
         torch.set_num_threads(int(p.num_threads))

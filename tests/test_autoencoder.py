@@ -458,3 +458,17 @@ def test_another_encoder_is_refused_by_a_resume_and_by_a_run_that_lost_its_copy(
     (previous / "autoencoder.pt").unlink()  # the old run's own copy is gone: obs.checkpoint
     with pytest.raises(ValueError, match="is not the one it trained on"):
         make_env_from_run(previous)
+
+
+def test_two_pretrainings_into_one_folder_the_second_is_refused(frames_dir, tmp_path):
+    from driving.files import FolderLock, FolderLockedError
+
+    held = FolderLock(tmp_path / "ae", "run.lock").acquire()  # another writer holds it
+    try:
+        cfg = compose_cfg("pretrain", f"pretrain.data_dir={frames_dir}", "pretrain.epochs=1",
+                          "pretrain.progress=false", "logger=none", "pretrain.probe_frames=0")
+        with pytest.raises(FolderLockedError, match=str(os.getpid())):
+            pretrain(cfg, tmp_path / "ae")
+        assert not (tmp_path / "ae" / "checkpoints").exists()  # nothing written
+    finally:
+        held.release()

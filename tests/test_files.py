@@ -216,3 +216,26 @@ def test_progress_off_a_terminal_is_plain_periodic_lines(monkeypatch, caplog):
     assert lines[-1].startswith("collect: 100/100 frame (100 %)") and lines[-1].endswith("(done)")
     assert 10 <= len(lines) <= 60  # about every 20 s of a 700-1400 s loop, not every update
     assert progress.bar(total=5, disable=True).line().startswith("progress: 0/5")
+
+
+def test_a_killed_process_scene_folder_is_removed_by_the_next_one(tmp_path):
+    """The sim's temp folder carries its PID, so a later process removes what a SIGKILLed one
+    left (it used to stay forever: the name said nothing of its owner)."""
+    import signal
+    import subprocess
+    import sys
+    import tempfile
+
+    code = ("import sys, time\nfrom driving.sim.client import SharedClient\n"
+            "print(SharedClient.files_dir(), flush=True)\ntime.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    folder = Path(proc.stdout.readline().strip())
+    assert folder.is_dir() and f"_{proc.pid}_" in folder.name
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert folder.is_dir()  # no cleanup ran
+    out = subprocess.run([sys.executable, "-c", "from driving.sim.client import SharedClient\n"
+                          "print(SharedClient.files_dir())"], capture_output=True, text=True,
+                         timeout=60, check=True)
+    assert not folder.exists() and Path(out.stdout.strip().splitlines()[-1]).parent == Path(
+        tempfile.gettempdir())

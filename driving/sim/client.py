@@ -43,7 +43,11 @@ from dataclasses import dataclass, field
 import pybullet as p
 from pybullet_utils import bullet_client
 
+from driving.files import remove_dead_process_folders
+
 log = logging.getLogger(__name__)
+SCENE_FOLDER_PREFIX = "duckdrive_scene_"
+"""The temp folder of a process's generated meshes and textures: <prefix><pid>_<random>."""
 
 FREE_X = -1.0e5
 """Where free bodies wait (metres along x): out of every camera's and ray's reach."""
@@ -161,7 +165,10 @@ class SharedClient:
     def files_dir(cls) -> str:
         """A folder for generated meshes and textures, removed when the process exits."""
         if cls._files is None:
-            cls._files = tempfile.TemporaryDirectory(prefix="duckdrive_scene_")
+            # the PID in the name lets a later process remove what a killed one left
+            # (driving.files.remove_dead_process_folders)
+            remove_dead_process_folders(SCENE_FOLDER_PREFIX)
+            cls._files = tempfile.TemporaryDirectory(prefix=f"{SCENE_FOLDER_PREFIX}{os.getpid()}_")
         return cls._files.name
 
     @classmethod

@@ -66,6 +66,7 @@ from driving.files import (
     write_text,
 )
 from driving.progress import bar as progress_bar
+from driving.sim.client import SCENE_FOLDER_PREFIX
 from driving.training import schema
 from driving.training.collector import Collector
 from driving.training.factory import AUTOENCODER_COPY, make_agent, make_env
@@ -84,9 +85,6 @@ from driving.training.video import VideoRecorder
 log = logging.getLogger(__name__)
 
 LOCK_FILE = "run.lock"
-# driving.sim.client's folder of generated meshes and textures (in the temp dir), one per
-# process; removed here once its process is gone where its name carries that PID.
-SCENE_FOLDER_PREFIX = "duckdrive_scene_"
 
 
 def _hydra_run_dir() -> Path:
