@@ -9,11 +9,21 @@ or rebuilt from one frame per slot). /proc/loadavg is logged beside every figure
 since the machine is shared and a loaded core halves a rate.
 Targets, as ratios: shared + bf16 + channels_last >= 3x the paper-faithful fp32
 rate, and vector TD3 >= 150 updates/s at batch 256.
+
+And ours against Stable-Baselines3's TD3 in the same process (`parts=sb3` alone):
+the recipes' agents (pixels_drq at 120 x 160; state on the lane world's STATE_FIELDS with
+400-300) against CnnPolicy and MlpPolicy [400, 300] on the same observations, batch and
+torch threads, their timed blocks interleaved; with both learners' network sizes and where
+our update spends its time. Targets (issue 38): >= 3x on pixels, >= 2x on vectors at batch 256.
 """
 
 from __future__ import annotations
 
+import copy
+import importlib.util
 import json
+import logging
+import math
 import os
 import platform
 import statistics
@@ -24,14 +34,16 @@ import numpy as np
 import torch
 
 from driving.agents.device import native_bf16
+from driving.agents.networks import VECTOR_HIDDEN
 from driving.agents.td3 import TD3Agent
 from driving.analysis.machine import loadavg
 from driving.files import write_text
 from driving.training.replay import Batch, ReplayBuffer
 
+log = logging.getLogger(__name__)
+
 PIXEL_SHAPE = (120, 160, 3)
 VECTOR_DIM = 480
-
 
 
 def _batch(obs_shape: tuple[int, ...], size: int, seed: int = 0) -> Batch:
@@ -172,14 +184,311 @@ def measure_stack_sampling(frame_stack: int = 3, batch_size: int = 64, capacity:
     return rows
 
 
-def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
-        num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
-        vector_batches: tuple[int, ...] = (64, 256)) -> dict[str, Any]:
-    """Measure, write the JSON to `out_path` (when given) and return it. Batch sizes: a
-    tuple, or one int."""
-    torch.set_num_threads(num_threads or os.cpu_count() or 1)
-    pixel_batches, vector_batches = (tuple(b) if isinstance(b, tuple | list) else (int(b),)
-                                     for b in (pixel_batches, vector_batches))
+# -- against Stable-Baselines3's TD3, in one process ------------------------------------------
+
+RECIPES = {"pixels": "pixels_drq", "vector": "state"}
+"""The recipe whose agent each comparison builds (conf/recipe/)."""
+
+
+def _recipe_algo(recipe: str, batch_size: int, device: str) -> dict[str, Any]:
+    """The `algo` node of a recipe as training composes it, at `batch_size`."""
+    from hydra import compose, initialize_config_module
+
+    import driving.training.schema  # noqa: F401  (the ConfigStore the recipes extend)
+    from driving.training.factory import plain
+
+    with initialize_config_module("duckdrive_conf", version_base="1.3"):
+        cfg = compose("train", overrides=[f"+recipe={recipe}", f"device={device}",
+                                          f"algo.batch_size={batch_size}"])
+    return plain(cfg.algo)
+
+
+def _still_env(obs_space: Any, action_space: Any) -> Any:
+    """A gymnasium env that only carries the spaces SB3 builds its networks from."""
+    import gymnasium as gym
+
+    class StillEnv(gym.Env):
+        def __init__(self):
+            self.observation_space, self.action_space = obs_space, action_space
+
+        def reset(self, *, seed: int | None = None, options: dict | None = None):
+            super().reset(seed=seed)
+            return np.zeros(obs_space.shape, obs_space.dtype), {}
+
+        def step(self, action):
+            return np.zeros(obs_space.shape, obs_space.dtype), 0.0, False, False, {}
+
+    return StillEnv()
+
+
+def _sb3_td3(kind: str, obs_space: Any, action_space: Any, batch_size: int, buffer_size: int,
+             device: str, seed: int = 0) -> Any:
+    """SB3's TD3 (CnnPolicy for pixels, MlpPolicy 400-300 for vectors) with its replay buffer
+    full of random transitions, ready for `train(gradient_steps, batch_size)`."""
+    from stable_baselines3 import TD3
+    from stable_baselines3.common.logger import Logger
+
+    policy, policy_kwargs = (("CnnPolicy", {}) if kind == "pixels"
+                             else ("MlpPolicy", {"net_arch": list(VECTOR_HIDDEN)}))
+    model = TD3(policy, _still_env(obs_space, action_space), buffer_size=buffer_size,
+                learning_starts=0, batch_size=batch_size, policy_kwargs=policy_kwargs,
+                seed=seed, device=device, verbose=0)
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    replay, rng = model.replay_buffer, np.random.default_rng(seed)
+    for name in ("observations", "next_observations"):  # channels first already, for images
+        frames = getattr(replay, name)
+        frames[:] = (rng.integers(0, 256, frames.shape, dtype=np.uint8) if frames.dtype == np.uint8
+                     else rng.standard_normal(frames.shape, dtype=np.float32))
+    replay.actions[:] = rng.uniform(-1, 1, replay.actions.shape)
+    replay.rewards[:] = rng.standard_normal(replay.rewards.shape)
+    replay.dones[:] = rng.random(replay.dones.shape) < 0.01
+    replay.full, replay.pos = True, 0
+    return model
+
+
+def _parameters(module: torch.nn.Module) -> int:
+    return sum(p.numel() for p in module.parameters())
+
+
+def _macs_per_image(encoder: torch.nn.Module, example: torch.Tensor) -> int:
+    """Multiply-accumulates of one image through an encoder's convolutions and linear layers,
+    counted by hooks on a forward pass of a copy (the encoder's own BatchNorm stays as it is)."""
+    counted = copy.deepcopy(encoder).eval()
+    macs = [0]
+
+    def count(layer: torch.nn.Module, _inputs: Any, output: torch.Tensor) -> None:
+        if isinstance(layer, torch.nn.Conv2d):
+            per_output = layer.in_channels // layer.groups * math.prod(layer.kernel_size)
+            macs[0] += output[0].numel() * per_output
+        else:
+            macs[0] += layer.in_features * layer.out_features
+
+    for layer in counted.modules():
+        if isinstance(layer, torch.nn.Conv2d | torch.nn.Linear):
+            layer.register_forward_hook(count)
+    with torch.no_grad():
+        counted(example)
+    return macs[0]
+
+
+def _networks(agent: TD3Agent, model: Any, kind: str, obs_shape: tuple[int, ...]) -> dict:
+    """Both learners' networks: parameters (online; each target is a copy) and, for pixels, the
+    CNN and its cost per image."""
+    ours: dict[str, Any] = {
+        "encoder_parameters": _parameters(agent.encoder),
+        "actor_parameters": _parameters(agent.actor),
+        "critic_parameters": _parameters(agent.critic), "num_q": agent.num_q,
+        "policy_delay": agent.policy_delay, "fused_adam": True}
+    sb3: dict[str, Any] = {
+        "actor_parameters": _parameters(model.actor),
+        "critic_parameters": _parameters(model.critic), "num_q": model.critic.n_critics,
+        "policy_delay": model.policy_delay, "net_arch": model.policy.net_arch,
+        "share_features_extractor": model.policy.share_features_extractor}
+    if kind == "pixels":
+        ours.update(cnn=f"{type(agent.encoder).__name__} (the paper's Table 1): 4 x 32-channel "
+                        "convolutions 8/2, 4/2, 4/2, 4/1 with BatchNorm; one encoder, trained by "
+                        "the critic, read detached by the actor",
+                    features=agent.encoder.out_dim,
+                    cnn_macs_per_image=_macs_per_image(
+                        agent.encoder, torch.zeros((1, *obs_shape), dtype=torch.uint8)))
+        extractor = model.actor.features_extractor
+        sb3.update(cnn=f"{type(extractor).__name__} (DQN's): convolutions 32 8/4, 64 4/2, 64 3/1, "
+                       f"then linear to {extractor.features_dim}; no BatchNorm; actor and critic "
+                       "each own one (and their targets)",
+                   features=extractor.features_dim,
+                   cnn_macs_per_image=_macs_per_image(
+                       extractor, torch.zeros((1, *model.observation_space.shape))))
+    else:
+        ours["hidden"] = [layer.out_features for layer in agent.actor.head
+                          if isinstance(layer, torch.nn.Linear)][:-1]
+    return {"ours": ours, "sb3": sb3}
+
+
+def _rate_block(step: Any, updates: int) -> dict[str, Any]:
+    """`step(updates)` once, timed on the wall clock and in this process's CPU time."""
+    load_before = loadavg()
+    wall, cpu = time.perf_counter(), time.process_time()
+    step(updates)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return {"updates_per_s": round(updates / wall, 3),
+            "updates_per_cpu_s": round(updates / cpu, 3) if cpu > 0 else None,
+            "loadavg_before": load_before, "loadavg_after": loadavg()}
+
+
+def update_phases(agent: TD3Agent, batch: Batch, updates: int) -> dict[str, Any]:
+    """Where one update of ours spends its time: ms per update in each call `update` makes,
+    from timers wrapped around those calls (the agent's code unchanged). The phases do not
+    nest; what is left is the two backward passes, zero_grad, the losses and the copies in."""
+    from driving.agents import ddpg
+
+    spent: dict[str, float] = dict.fromkeys(
+        ("random_shift", "target_q", "encoder_forward", "critic_forward", "actor_forward",
+         "critic_adam", "actor_adam", "soft_update"), 0.0)
+
+    def timed(name: str, fn: Any) -> Any:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            start = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[name] += time.perf_counter() - start
+        return call
+
+    wrapped = [(agent, "target_q", "target_q"), (agent.encoder, "forward", "encoder_forward"),
+               (agent.critic, "forward", "critic_forward"), (agent.actor, "preact", "actor_forward"),
+               (agent.critic_opt, "step", "critic_adam"), (agent.actor_opt, "step", "actor_adam"),
+               (agent, "_soft_update", "soft_update")]
+    shift = ddpg.random_shift
+    for owner, attr, name in wrapped:
+        setattr(owner, attr, timed(name, getattr(owner, attr)))
+    ddpg.random_shift = timed("random_shift", shift)
+    try:
+        load_before, start = loadavg(), time.perf_counter()
+        for _ in range(updates):
+            agent.update(batch)
+        total = time.perf_counter() - start
+    finally:
+        ddpg.random_shift = shift
+        for owner, attr, _ in wrapped:
+            delattr(owner, attr)  # the class's method again
+    ms = {name: round(seconds / updates * 1e3, 3) for name, seconds in spent.items()}
+    ms["backward_and_rest"] = round((total - sum(spent.values())) / updates * 1e3, 3)
+    return {"updates": updates, "ms_per_update": round(total / updates * 1e3, 3),
+            "phases_ms_per_update": ms,
+            "phases_share": {k: round(v / (total / updates * 1e3), 3) for k, v in ms.items()},
+            "loadavg_before": load_before, "loadavg_after": loadavg()}
+
+
+def top_ops(step: Any, updates: int, count: int = 10) -> dict[str, Any]:
+    """torch.profiler's costliest operators over `step(updates)`, by self CPU time, and the
+    floating-point work it counts per update: matmuls forward and backward and forward
+    convolutions (it does not count convolution backward)."""
+    from torch.profiler import ProfilerActivity, profile
+
+    with profile(activities=[ProfilerActivity.CPU], with_flops=True) as prof:
+        step(updates)
+    events = sorted(prof.key_averages(), key=lambda e: e.self_cpu_time_total, reverse=True)
+    total = sum(e.self_cpu_time_total for e in events) or 1.0
+    return {
+        "counted_gflop_per_update": round(sum(e.flops for e in events) / updates / 1e9, 4),
+        "ops": [{"op": e.key, "self_ms_per_update": round(e.self_cpu_time_total / updates / 1e3, 3),
+                 "share": round(e.self_cpu_time_total / total, 3), "calls": e.count}
+                for e in events[:count]]}
+
+
+def compare_sb3(kind: str, batch_size: int, updates: int = 2, windows: int = 5, warmup: int = 2,
+                image_shape: tuple[int, ...] = PIXEL_SHAPE, threads: int = 1,
+                device: str = "cpu", profile_updates: int = 2) -> dict[str, Any]:
+    """Ours (the recipe's agent) against SB3's TD3 on the same observations, batch and threads,
+    in this process: `windows` pairs of timed blocks of `updates` critic updates each (a
+    multiple of policy_delay 2, so each block holds its share of actor updates), the two
+    learners' blocks interleaved and their order alternated so that the load hits both alike.
+    SB3's blocks are `model.train(gradient_steps=updates)`, which samples its replay buffer in
+    each step (its sampling is timed apart too); ours update on one random batch."""
+    import gymnasium as gym
+
+    from driving.envs.lane_following import STATE_FIELDS
+    from driving.training.factory import make_agent
+
+    if updates % 2:
+        raise ValueError(f"updates={updates}: a block must hold whole policy_delay cycles (even)")
+    torch.set_num_threads(threads)
+    obs_shape = tuple(image_shape) if kind == "pixels" else (len(STATE_FIELDS),)
+    obs_space = (gym.spaces.Box(0, 255, obs_shape, np.uint8) if kind == "pixels"
+                 else gym.spaces.Box(-np.inf, np.inf, obs_shape, np.float32))
+    action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    algo = _recipe_algo(RECIPES[kind], batch_size, device)
+    torch.manual_seed(0)
+    agent = make_agent(algo, obs_space, action_space)
+    batch = _batch(obs_shape, batch_size)
+    model = _sb3_td3(kind, obs_space, action_space, batch_size, max(1000, 4 * batch_size), device)
+    torch.set_num_threads(threads)  # whatever SB3 set while it built itself
+
+    def ours(n: int) -> None:
+        for _ in range(n):
+            agent.update(batch)
+
+    def sb3(n: int) -> None:
+        model.train(gradient_steps=n, batch_size=batch_size)
+
+    ours(warmup)
+    sb3(warmup)
+    rows: dict[str, list[dict[str, Any]]] = {"ours": [], "sb3": []}
+    for window in range(windows):
+        order = (("ours", ours), ("sb3", sb3)) if window % 2 == 0 else (("sb3", sb3), ("ours", ours))
+        for name, step in order:
+            rows[name].append(_rate_block(step, updates))
+    sample_load, start = loadavg(), time.perf_counter()
+    for _ in range(updates):
+        model.replay_buffer.sample(batch_size)
+    sample_ms = (time.perf_counter() - start) / updates * 1e3
+
+    def median(name: str, key: str) -> float:
+        return statistics.median(row[key] for row in rows[name])
+
+    ratio = median("ours", "updates_per_s") / median("sb3", "updates_per_s")
+    per_window = [o["updates_per_s"] / s["updates_per_s"]
+                  for o, s in zip(rows["ours"], rows["sb3"], strict=True)]
+    return {
+        "obs": kind, "obs_shape": list(obs_shape), "batch_size": batch_size,
+        "torch_threads": torch.get_num_threads(), "device": device,
+        "recipe": RECIPES[kind],
+        "ours_config": {k: algo[k] for k in ("shared_encoder", "channels_last", "augment_shift",
+                                             "dropout", "vector_hidden", "policy_noise",
+                                             "noise_clip", "policy_delay")}
+                       | {"bf16": agent.bf16},
+        "networks": _networks(agent, model, kind, obs_shape),
+        "updates_per_block": updates, "windows": windows,
+        "ours_updates_per_s": round(median("ours", "updates_per_s"), 3),
+        "sb3_updates_per_s": round(median("sb3", "updates_per_s"), 3),
+        "ours_over_sb3": round(ratio, 3),
+        "ours_over_sb3_per_window": [round(r, 3) for r in per_window],
+        "ours_over_sb3_cpu_time": round(median("ours", "updates_per_cpu_s")
+                                        / median("sb3", "updates_per_cpu_s"), 3),
+        "sb3_replay_sample_ms": round(sample_ms, 3), "sb3_replay_sample_loadavg": sample_load,
+        "blocks": rows,
+        "ours_phases": update_phases(agent, batch, profile_updates),
+        "ours_profile": top_ops(ours, profile_updates),
+        "sb3_profile": top_ops(sb3, profile_updates),
+    }
+
+
+TARGETS = {"pixels": 3.0, "vector": 2.0}
+"""Issue 38's targets: ours over SB3's TD3 in updates/s, pixels (CnnPolicy) and vectors at
+batch 256 (MlpPolicy)."""
+
+
+def vs_sb3(device: str = "cpu", threads: int = 1, pixel_batch: int = 64, vector_batch: int = 256,
+           windows: int = 5, required: bool = False) -> dict[str, Any]:
+    """Both comparisons, their targets and whether each is met. Without stable_baselines3:
+    an error when `required`, else a logged skip that the JSON records."""
+    if importlib.util.find_spec("stable_baselines3") is None:
+        if required:
+            raise ModuleNotFoundError("parts=sb3 needs stable_baselines3 (pip install -e .[dev])")
+        log.warning("stable_baselines3 is not installed: the comparison with SB3 is skipped")
+        return {"skipped": "stable_baselines3 is not installed (pip install -e .[dev])"}
+    import stable_baselines3
+
+    rows = {"pixels": compare_sb3("pixels", pixel_batch, updates=2, windows=windows,
+                                  threads=threads, device=device),
+            "vector": compare_sb3("vector", vector_batch, updates=200, windows=windows,
+                                  threads=threads, device=device, profile_updates=50)}
+    for kind, row in rows.items():
+        print(json.dumps({f"vs_sb3_{kind}": {k: row[k] for k in (
+            "batch_size", "ours_updates_per_s", "sb3_updates_per_s", "ours_over_sb3")}}),
+            flush=True)
+    return {
+        "stable_baselines3": stable_baselines3.__version__,
+        **rows,
+        "targets": {f"{kind}_ours_over_sb3_at_least": target for kind, target in TARGETS.items()},
+        "met": {kind: rows[kind]["ours_over_sb3"] >= target for kind, target in TARGETS.items()},
+    }
+
+
+def _ours(device: str, pixel_batches: tuple[int, ...],
+          vector_batches: tuple[int, ...]) -> dict[str, Any]:
+    """Our TD3's own figures: updates/s per configuration, their ratios, the denormal, shift
+    and stack-sampling costs, replay bytes."""
     pixels = []
     for batch_size in pixel_batches:
         for shared in (False, True):
@@ -224,13 +533,8 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
                          channels_last=True), 3)
         for b in pixel_batches
     })
-    result = {
-        "what": "TD3 gradient updates per second on random batches (no env, no sampling)",
-        "machine": {"processor": platform.processor() or platform.machine(),
-                    "cpu_count": os.cpu_count(), "torch_threads": torch.get_num_threads(),
-                    "torch": torch.__version__, "device": device,
-                    "cpu_capability": torch.backends.cpu.get_cpu_capability(),
-                    "native_bf16": native_bf16(device)},
+    return {
+        "torch_threads": torch.get_num_threads(),
         "pixels": pixels,
         "vector": vectors,
         "ratios": ratios,
@@ -252,6 +556,35 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
                 ReplayBuffer.bytes_needed((*PIXEL_SHAPE[:2], 9), np.uint8, 2, 100_000, 3) / 1e9,
         },
     }
+
+
+def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
+        num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
+        vector_batches: tuple[int, ...] = (64, 256), parts: str = "ours,sb3",
+        sb3_threads: int = 1, sb3_pixel_batch: int = 64, sb3_vector_batch: int = 256,
+        sb3_windows: int = 5) -> dict[str, Any]:
+    """Measure, write the JSON to `out_path` (when given) and return it. Batch sizes: a
+    tuple, or one int. parts: "ours" (our configurations), "sb3" (ours against SB3's TD3,
+    on `sb3_threads` threads) or both; without SB3 installed (the dev extra) the default
+    skips its part and says so, and parts=sb3 fails."""
+    wanted = set(parts.split(","))
+    if not wanted or not wanted <= {"ours", "sb3"}:
+        raise ValueError(f"parts={parts!r}: ours, sb3 or ours,sb3")
+    result: dict[str, Any] = {
+        "what": "TD3 gradient updates per second on random batches (no env, no sampling)",
+        "machine": {"processor": platform.processor() or platform.machine(),
+                    "cpu_count": os.cpu_count(), "torch": torch.__version__, "device": device,
+                    "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+                    "native_bf16": native_bf16(device)},
+    }
+    if "ours" in wanted:
+        torch.set_num_threads(num_threads or os.cpu_count() or 1)
+        pixel_batches, vector_batches = (tuple(b) if isinstance(b, tuple | list) else (int(b),)
+                                         for b in (pixel_batches, vector_batches))
+        result.update(_ours(device, pixel_batches, vector_batches))
+    if "sb3" in wanted:
+        result["vs_sb3"] = vs_sb3(device, sb3_threads, sb3_pixel_batch, sb3_vector_batch,
+                                  sb3_windows, required=wanted == {"sb3"})
     if out_path is not None:
         write_text(out_path, json.dumps(result, indent=2))
     return result
