@@ -17,7 +17,7 @@ from hydra import compose, initialize_config_dir
 
 from driving import checkpoint
 from driving.files import read_jsonl
-from driving.training.workspace import Workspace
+from driving.training.workspace import TIMING_KEYS, Workspace
 
 ROOT = Path(__file__).resolve().parents[1]
 TOTAL = 400
@@ -28,7 +28,7 @@ TINY = ["env=pendulum", "obs=vector", "algo=td3", "logger=none", "train.progress
         "algo.batch_size=32", "algo.vector_hidden=[32,32]", "eval.every=150", "eval.episodes=1",
         "eval.final_episodes=0", "eval.video=false", "checkpoint.every=100000",
         "replay.save=true", "replay.capacity=5000"]
-TIMING = {"env_steps_per_s", "updates_per_s", "eval_wall_s"}
+TIMING = set(TIMING_KEYS)
 
 
 def _command(*overrides: str, multirun: bool = False) -> list[str]:

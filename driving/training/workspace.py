@@ -85,6 +85,9 @@ from driving.training.video import VideoRecorder
 log = logging.getLogger(__name__)
 
 LOCK_FILE = "run.lock"
+TIMING_KEYS = ("env_steps_per_s", "updates_per_s", "eval_wall_s", "train_wall_min", "loadavg",
+               "first_clean_lap_wall_min", "first_clean_lap_loadavg", "best_wall_min")
+"""Record fields that measure the machine, not the run: two runs of one seed differ in them."""
 
 
 def _hydra_run_dir() -> Path:
