@@ -231,8 +231,6 @@ def _baseline_policy(name: str, env: Any, speed: float, seed: int) -> Any:
     return experts.ExpertPolicy(env, controllers[name]())
 
 
-
-
 def evaluate_baseline(name: str, env_cfg: dict, reward_cfg: Any, condition: Condition,
                       protocol: dict, cache_dir: Path, speed: float) -> dict[str, Any]:
     """A scripted policy on env_cfg with the condition's kwargs, on the privileged state;
@@ -245,13 +243,18 @@ def evaluate_baseline(name: str, env_cfg: dict, reward_cfg: Any, condition: Cond
                                  "speed": speed}, default=str))
     cache = cache_dir / f"suite_{condition.name}.json"
     if cache.exists():
-        saved = read_json_object(cache)
+        try:
+            saved = read_json_object(cache)
+        except ValueError as err:
+            log.warning("%s; evaluating %s again", err, name)
+            saved = {}
         if saved.get("key") == key:
             return saved
     env = make_env(env_cfg, reward_cfg, {"kind": "state"})
     try:
-        summary, records = evaluate(env, _baseline_policy(name, env, speed, protocol["seed"]), protocol["episodes"],
-                                    protocol["seed"], progress=f"{name} ({condition.name})")
+        policy = _baseline_policy(name, env, speed, protocol["seed"])
+        summary, records = evaluate(env, policy, protocol["episodes"], protocol["seed"],
+                                    progress=f"{name} ({condition.name})")
     finally:
         env.close()
     result = {"key": key, "summary": summary, "episodes": records}
@@ -278,8 +281,8 @@ def evaluate_suite(groups: dict[str, list[Path]], spec: SuiteSpec, out: Path) ->
     rows: dict[str, dict] = {}
     for name, runs in groups.items():
         rows[name] = {"runs": [str(r) for r in runs], "baseline": False, "summaries": [
-            [evaluate_run(run, spec.protocol, env_kwargs=c.env_kwargs or None,
-                          tag=f"suite_{c.name}")["summary"] for c in suite] for run in runs]}
+            [evaluate_run(run, spec.protocol, env_kwargs=c.env_kwargs or None, tag=f"suite_{c.name}",
+                          require=(spec.score,))["summary"] for c in suite] for run in runs]}
     first = configs[next(iter(configs))]
     for baseline in spec.baselines:
         cache_dir = out / "baselines" / baseline
@@ -326,8 +329,10 @@ def table(result: dict, spec: SuiteSpec) -> str:
     rng = np.random.default_rng(spec.bootstrap_seed)
     kinds = list(dict.fromkeys(c.kind for c in suite))
     groups = [(c.name, c.kind, [k]) for k, c in enumerate(suite)]
-    groups += [(f"**all {kind.replace('_', ' ')}s ({n})**", kind, [k for k, c in enumerate(suite) if c.kind == kind])
-               for kind in kinds if (n := sum(c.kind == kind for c in suite)) > 1]
+    for kind in kinds:
+        columns = [k for k, c in enumerate(suite) if c.kind == kind]
+        if len(columns) > 1:
+            groups.append((f"**all {kind.replace('_', ' ')}s ({len(columns)})**", kind, columns))
     groups.append((f"**overall ({len(suite)} conditions)**", "all", list(range(len(suite)))))
     for label, kind, columns in groups:
         cells = [_cell(score_matrix(r, spec.score)[:, columns], spec, rng) for r in rows.values()]
@@ -351,13 +356,14 @@ def profile_plot(result: dict, spec: SuiteSpec, out_png: Path) -> Path:
             continue
         profile, lo, hi = performance_profile(scores, taus, spec.profile_reps, rng)
         style = "--" if row["baseline"] else "-"
-        runs = "" if row["baseline"] else f", {scores.shape[0]} runs"
+        n = scores.shape[0]
+        runs = "" if row["baseline"] else f", {n} run{'s' if n > 1 else ''}"
         ax.step(taus, profile, style, where="post", color=f"C{i}", lw=2, label=f"{name}{runs}")
         if not row["baseline"]:
             ax.fill_between(taus, lo, hi, step="post", color=f"C{i}", alpha=0.2, lw=0)
     ax.set_xlabel(f"{spec.score} rate on a condition (tau)")
     ax.set_ylabel("fraction of (run, condition) scores > tau")
-    ax.set_xlim(0, 1)
+    ax.set_xlim(-0.01, 1.01)  # the drop at tau = 1 (every score 1.0) stays in view
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
     ax.set_title(f"performance profile over {len(result['conditions'])} held-out conditions "
