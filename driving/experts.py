@@ -1,5 +1,6 @@
 """Scripted experts: the PD lane follower (the proof that the geometry works), the greedy
-goal seeker, and uniform random actions, each usable as a policy (`ExpertPolicy`)."""
+goal seeker, and the baselines any learned lane follower must beat (both wheels at one speed,
+uniform random actions), each usable as a policy (`ExpertPolicy`)."""
 
 from __future__ import annotations
 
@@ -51,22 +52,43 @@ class LaneFollowingController:
         else:
             v = self.speed
             omega = self.omega(lp.dist, lp.angle, dt, v * base.robot.max_wheel_speed, lp.curvature)
-        if base.action_mode == "velocity_steering":
-            command = np.array([v, np.clip(omega / base.max_omega, -1, 1)], np.float32)
-        else:
-            r = base.robot
-            half = 0.5 * omega * r.wheel_baseline / r.max_wheel_speed
-            wheels = np.array([v - half, v + half])
-            low, high = base.command_low, base.command_high
-            # Keep the turn when a wheel saturates: shift both commands together.
-            over = max(0.0, wheels.max() - high[0])
-            under = max(0.0, low[0] - wheels.min())
-            command = np.clip(wheels - over + under, low, high).astype(np.float32)
-        if base.symmetric_actions:  # the env's [-1, 1] actions map onto the command range
-            low, high = base.command_low, base.command_high
-            return (2.0 * (command - low) / (high - low) - 1.0).astype(np.float32)
-        return command
+        return lane_action(base, v, omega)
 
+
+def lane_action(base, v: float, omega: float) -> np.ndarray:
+    """The LaneFollowingEnv action (either action mode, either action range) for a forward
+    command v (fraction of top speed) and a yaw rate omega (rad/s)."""
+    if base.action_mode == "velocity_steering":
+        command = np.array([v, np.clip(omega / base.max_omega, -1, 1)], np.float32)
+    else:
+        r = base.robot
+        half = 0.5 * omega * r.wheel_baseline / r.max_wheel_speed
+        wheels = np.array([v - half, v + half])
+        low, high = base.command_low, base.command_high
+        # Keep the turn when a wheel saturates: shift both commands together.
+        over = max(0.0, wheels.max() - high[0])
+        under = max(0.0, low[0] - wheels.min())
+        command = np.clip(wheels - over + under, low, high).astype(np.float32)
+    if base.symmetric_actions:  # the env's [-1, 1] actions map onto the command range
+        low, high = base.command_low, base.command_high
+        return (2.0 * (command - low) / (high - low) - 1.0).astype(np.float32)
+    return command
+
+
+@dataclass
+class DriveStraight:
+    """Both wheels at one constant speed, blind to the lane: the floor a lane follower must
+    beat (it drives a straight road's length and leaves a loop at its first curve)."""
+
+    speed: float = 0.35
+    """Wheel command of both wheels (fraction of top speed), the PD expert's default."""
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, env) -> np.ndarray:
+        """Action for `env` (a LaneFollowingEnv, possibly wrapped)."""
+        return lane_action(env.unwrapped, self.speed, 0.0)
 
 
 class GreedyGoalSeeker:

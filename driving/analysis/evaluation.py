@@ -10,7 +10,7 @@ from typing import Any
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
-from driving.experts import ExpertPolicy, GreedyGoalSeeker, RandomActions
+from driving.experts import DriveStraight, ExpertPolicy, GreedyGoalSeeker, RandomActions
 from driving.files import write_text
 from driving.training.factory import load_policy, make_env, plain, resolve_checkpoint
 from driving.training.rollout import evaluate
@@ -50,7 +50,9 @@ def _policy_and_env(cfg: DictConfig) -> tuple[Any, Any, str, str | None]:
     if cfg.map:
         env_cfg["kwargs"]["map"] = cfg.map
     env = make_env(env_cfg, cfg.get("reward"), cfg.obs, render_mode="rgb_array")
+    # straight runs at the PD expert's speed: the two rows differ by the steering alone
     experts = {"expert": lambda: instantiate(cfg.expert), "greedy": GreedyGoalSeeker,
+               "straight": lambda: DriveStraight(float(cfg.expert.speed)),
                "random": lambda: RandomActions(int(cfg.seed))}
     if kind not in experts:
         raise ValueError(f"evaluate: policy={kind!r} is not agent, {', '.join(experts)}")
