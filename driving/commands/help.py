@@ -28,6 +28,8 @@ HELP: dict[str, tuple[str, list[tuple[str, str]]]] = {
         ("episodes=20  seed=1000000", "episodes, and the seed of their starts"),
         ("map=town", "another map than the run trained on"),
         ("'+env_kwargs.randomize=${env.held_out_randomize}'", "the held-out appearance set"),
+        ("suite=heldout 'runs=[RUN1,RUN2]' out=DIR", "the held-out benchmark: test-split maps, "
+         "other maps, appearance, actuation, camera; IQM and bootstrap intervals"),
     ]),
     "render": ("Videos of a run or the PD expert: an mp4 per episode (camera | top-down map | "
                "overlay) and a GIF of the first.", [
