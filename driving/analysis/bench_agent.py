@@ -372,7 +372,8 @@ def top_ops(step: Any, updates: int, count: int = 10) -> dict[str, Any]:
     return {
         "counted_gflop_per_update": round(sum(e.flops for e in events) / updates / 1e9, 4),
         "ops": [{"op": e.key, "self_ms_per_update": round(e.self_cpu_time_total / updates / 1e3, 3),
-                 "share": round(e.self_cpu_time_total / total, 3), "calls": e.count}
+                 "share": round(e.self_cpu_time_total / total, 3), "calls": e.count,
+                 "gflop_per_update": round(e.flops / updates / 1e9, 4)}
                 for e in events[:count]]}
 
 
