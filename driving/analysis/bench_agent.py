@@ -583,6 +583,8 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         pixel_batches, vector_batches = (tuple(b) if isinstance(b, tuple | list) else (int(b),)
                                          for b in (pixel_batches, vector_batches))
         result.update(_ours(device, pixel_batches, vector_batches))
+        # Where the earlier JSON had it; the SB3 rows carry their own thread count.
+        result["machine"]["torch_threads"] = result.pop("torch_threads")
     if "sb3" in wanted:
         result["vs_sb3"] = vs_sb3(device, sb3_threads, sb3_pixel_batch, sb3_vector_batch,
                                   sb3_windows, required=wanted == {"sb3"})
