@@ -243,7 +243,7 @@ class LaneFollowingEnv(gym.Env):
         if render_mode == "human" and "human" not in self.metadata["render_modes"]:
             raise ValueError("render_mode='human' needs a display and an OpenCV with a GUI (DISPLAY "
                              "set, opencv-python rather than opencv-python-headless): this machine "
-                             "has neither. Use render_mode='rgb_array' (env.render() returns camera | "
+                             "is headless or its OpenCV has no GUI. Use render_mode='rgb_array' (env.render() returns camera | "
                              "top-down) and `duckdrive render` for videos")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r} not in {self.metadata['render_modes']}")
