@@ -228,9 +228,12 @@ def test_tiny_overlapped_training_run_in_spawned_workers(tmp_path):
     ({"render_mode": "human"}, "headless"),
 ])
 def test_bad_lane_env_arguments_fail_at_construction(kwargs, match, monkeypatch):
+    from driving.envs.lane_following import LaneFollowingEnv
+
     monkeypatch.delenv("DISPLAY", raising=False)  # human rendering needs one
     with pytest.raises(ValueError, match=match):
-        gym.make("duckdrive/LaneFollowing-v0", map="loop", **kwargs)
+        # the class itself: gym.make wraps an env without "human" in HumanRendering instead
+        LaneFollowingEnv(map="loop", **kwargs)
 
 
 def test_lane_env_refuses_bad_poses_and_calls_out_of_order():
