@@ -132,7 +132,7 @@ class LaneMetrics:
     well on reward and zero here.
 
     lane_distance_m (metres along the lane the robot faces), clean_lane_distance_m (the same, 0
-    for an episode that terminated: the best-checkpoint criterion before 2026-12-18),
+    for an episode that terminated; circles score there, so it is no default criterion),
     net_lane_distance_m (|metres along the lane in the direction of travel the episode
     started in|: the lane pose follows the heading, so a robot driving circles gains
     lane_distance_m in both halves of each circle; here the halves cancel, while a U-turn
@@ -179,10 +179,9 @@ class LaneMetrics:
     """
 
     criterion = "clean_net_lane_distance_m"
-    previous_criterion = "clean_lane_distance_m"
-    """The default before 2026-12-18, by which a run saved with `eval.criterion: null` kept its
-    best.pt (a circling policy scored there: one DrQ seed's circles at 15,000 steps, 25.5 lane
-    metres and 3.8 net, became its best.pt); a resume of such a run is told to name it."""
+    saved_null_criterion = "clean_lane_distance_m"
+    """The criterion of a run whose config saved `eval.criterion: null` (the default it resolved
+    to when it ran, which a circling policy can game); a resume of such a run is told to name it."""
     KEYS = ("success", "lane_distance_m", "clean_lane_distance_m", "centred_lane_distance_m",
             "net_lane_distance_m", "clean_net_lane_distance_m", "path_length_m", "tiles_visited",
             "laps", "mean_abs_lateral_m",

@@ -556,8 +556,8 @@ class Workspace:
         # setting added since the checkpoint was written may be absent from it if this run
         # leaves it at its default.
         saved_eval = state["config"].setdefault("eval", {})
-        if saved_eval.get("criterion") is None:  # saved before the criterion was: the default then
-            saved_eval["criterion"] = getattr(self.eval_metrics, "previous_criterion",
+        if saved_eval.get("criterion") is None:  # saved unresolved: the criterion it ran with
+            saved_eval["criterion"] = getattr(self.eval_metrics, "saved_null_criterion",
                                               self.eval_metrics.criterion)
         mismatch = checkpoint.config_mismatch(state["config"], self.config, keys=None,
                                               defaults=schema.defaults())
