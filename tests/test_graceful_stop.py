@@ -28,7 +28,9 @@ TINY = ["env=pendulum", "obs=vector", "algo=td3", "logger=none", "train.progress
         "algo.batch_size=32", "algo.vector_hidden=[32,32]", "eval.every=150", "eval.episodes=1",
         "eval.final_episodes=0", "eval.video=false", "checkpoint.every=100000",
         "replay.save=true", "replay.capacity=5000"]
-TIMING = set(TIMING_KEYS)
+TIMING = set(TIMING_KEYS) | {"first_clean_lap_step", "best_step"}
+"""Left out of the comparisons: the machine's timings, and the milestones, which the reference
+run's extra end-of-run evaluations at the stop steps move (its first clean lap can come at one)."""
 
 
 def _command(*overrides: str, multirun: bool = False) -> list[str]:
