@@ -3,6 +3,7 @@ to the metric object, success per kind of map on the shipped maps, and the basel
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from pathlib import Path
@@ -152,6 +153,7 @@ def test_the_kind_of_map_comes_from_its_tiles(name, kind):
     assert map_kind(geometry(load_map(name))) == kind
 
 
+@functools.cache  # the same drive serves several tests (each costs seconds)
 def expert_run(name: str, steps: int, speed: float = 0.5, seed: int = 1000000):
     env = gym.make("duckdrive/LaneFollowing-v0", map=name, max_episode_steps=steps,
                    observation="state")
