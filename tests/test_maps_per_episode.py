@@ -139,3 +139,22 @@ def test_a_bad_map_source_is_an_error_naming_env_map(value, message):
 def test_a_start_tile_belongs_to_one_map_not_to_maps_per_episode():
     with pytest.raises(ValueError, match="env.start_tile"):
         lane_env(["loop", "town"], start_tile=(1, 1))
+
+
+def test_an_evaluation_on_maps_drawn_per_episode_starts_on_each_episodes_map():
+    """Evaluation starts for a maps-per-episode env: each episode's map and pose come from its
+    reset seed (a pose drawn on the env's first map was off the road of the next one)."""
+    from driving.experts import ExpertPolicy, LaneFollowingController
+    from driving.training.rollout import evaluate
+
+    def run():
+        env = gym.make("duckdrive/LaneFollowing-v0", map={"split": "train"}, observation="state",
+                       max_episode_steps=60)
+        try:
+            return evaluate(env, ExpertPolicy(env, LaneFollowingController()), 3, 1_000_000)[1]
+        finally:
+            env.close()
+
+    first, again = run(), run()
+    assert [r["episode_return"] for r in first] == [r["episode_return"] for r in again]
+    assert all(r["terminated"] == 0.0 for r in first)

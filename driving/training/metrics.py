@@ -198,6 +198,12 @@ class LaneMetrics:
 
         An env with a fixed start (env.kwargs.start_pose, or the map's start_pose) is evaluated
         from it: the pose it trained from, in every episode."""
+        maps = getattr(env.unwrapped, "maps", None)
+        if maps is not None and not maps.fixed:
+            # maps drawn per episode: reset(seed) draws the map and its start pose, so episode
+            # k is the same map and pose for every policy (a pose drawn here would belong to
+            # the env's current map only)
+            return [Start(seed + k) for k in range(n)]
         fixed = env.unwrapped.fixed_start()
         if fixed is not None:
             return [Start(seed + k, {"pose": fixed}) for k in range(n)]
