@@ -15,7 +15,7 @@ EXTRAS ?= dev
 STAMP := $(VENV)/.installed
 INSTALL_KEY := $(VENV)/.install-key
 
-.PHONY: install test drive agent encoded lint benchmark clean FORCE
+.PHONY: install test drive agent agents encoded heldout lint benchmark clean FORCE
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -59,6 +59,26 @@ encoded: install
 	    obs.checkpoint=$(ENCODED)/autoencoder/checkpoints/best.pt
 	$(DUCK) evaluate run=$(ENCODED)/td3 episodes=20 out=$(ENCODED)/eval
 	$(DUCK) render checkpoint=$(ENCODED)/td3 episodes=1 out=$(ENCODED)/video
+
+# Seeds of `make agent`: the time to a first clean lap across seeds (docs/results/agents).
+SEEDS ?= 0 1 2 3 4
+agents: install
+	for s in $(SEEDS); do $(MAKE) --no-print-directory agent SEED=$$s || exit 1; done
+
+# The held-out suite (docs/results/heldout): TD3 on the lane pose trained on the generated
+# train split (a new map every episode, evaluated on large_loop), 20,000 steps per seed, then
+# the suite over them and the large_loop agents of `make agents`, 5 episodes per condition.
+HELDOUT ?= outputs/heldout
+comma := ,
+empty :=
+space := $(empty) $(empty)
+commas = $(subst $(space),$(comma),$(strip $(1)))
+heldout: install
+	for s in $(SEEDS); do $(DUCK) train seed=$$s train.total_steps=20000 train.resume=true \
+	    'env.kwargs.map={split:train}' '+eval.env_kwargs.map=large_loop' \
+	    hydra.run.dir=$(HELDOUT)/train_split/seed$$s || exit 1; done
+	$(DUCK) evaluate suite=heldout suites.heldout.episodes=5 out=docs/results/heldout \
+	    'runs={large_loop:[$(call commas,$(foreach s,$(SEEDS),outputs/agent/seed$(s)/td3))],train_split:[$(call commas,$(foreach s,$(SEEDS),$(HELDOUT)/train_split/seed$(s)))]}'
 
 test: install
 	WANDB_MODE=disabled $(BIN)/python -m pytest -q
