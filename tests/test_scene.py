@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from driving.analysis.bench_memory import loop_tiles
 from driving.sim import sensors
 from driving.sim.camera import CameraParams
 from driving.sim.client import BodyPool, SharedClient
@@ -127,14 +128,7 @@ def test_make_close_cycles_and_map_switches_keep_memory_bounded_and_frames_ident
 
 def _loop(w: int, h: int, margin: int = 1, objects: dict | None = None):
     """A counter-clockwise loop of w x h tiles with `margin` tiles of grass around it."""
-    rows = [["grass"] * (w + 2 * margin) for _ in range(h + 2 * margin)]
-    top, bottom, left, right = margin, margin + h - 1, margin, margin + w - 1
-    rows[top][left], rows[top][right] = "curve_left/W", "curve_left/N"
-    rows[bottom][left], rows[bottom][right] = "curve_left/S", "curve_left/E"
-    for c in range(left + 1, right):
-        rows[top][c], rows[bottom][c] = "straight/W", "straight/E"
-    for r in range(top + 1, bottom):
-        rows[r][left], rows[r][right] = "straight/S", "straight/N"
+    rows = loop_tiles(w + 2 * margin, h + 2 * margin, w, h, col=margin, row=margin)
     return parse_map({"tile_size": 0.585, "tiles": rows, "objects": objects or {}}, f"<loop {w}x{h}>")
 
 
