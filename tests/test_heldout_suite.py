@@ -162,9 +162,12 @@ def test_one_command_writes_table_profile_and_caches(tiny_run, tmp_path):
             "suites.heldout.appearance=null", "suites.heldout.camera=null", "~suites.heldout.actuation",
             "+suites.heldout.actuation={delay_0.1s: {delay_s: 0.1}}", "suites.heldout.max_episode_steps=60",
             "suites.heldout.reps=200", "suites.heldout.profile_reps=50"]
+    out.mkdir()
+    (out / "notes.md").write_text("How the runs were made.\n")
     assert main(args) == 0
     readme = (out / "README.md").read_text()
     assert readme.splitlines()[2].strip().startswith("duckdrive evaluate suite=heldout")
+    assert "\n\nHow the runs were made.\n\n|" in readme
     for row in ("| train_map |", "| map_test_", "| actuation_delay_0.1s |", "overall (3 conditions)"):
         assert row in readme
     assert "| agent (n=1) | PD expert | straight | random |" in readme

@@ -381,7 +381,7 @@ def _kwargs_text(kwargs: dict) -> str:
 
 def write_suite_report(groups: dict[str, list[Path]], spec: SuiteSpec, out: Path, command: str) -> dict:
     """Evaluate (or read the caches), then write out/README.md, profile.png and suite.json;
-    returns {row: overall IQM}."""
+    returns {row: overall IQM}. Prose in out/notes.md (how the runs were made) goes above the table."""
     out.mkdir(parents=True, exist_ok=True)
     result = evaluate_suite(groups, spec, out)
     suite: list[Condition] = result["conditions"]
@@ -405,6 +405,7 @@ def write_suite_report(groups: dict[str, list[Path]], spec: SuiteSpec, out: Path
         "rliable defines them (driving/analysis/suite.py). Baselines drive the first run's env "
         "on the privileged state: one run each, no interval. The lane-direction share is AIDO's "
         "driven_lanedir_consec over the lane metres: circles and U-turns lower it.",
+        *([notes.read_text().strip()] if (notes := out / "notes.md").exists() else []),
         table(result, spec), "![performance profile](profile.png)",
         "## Conditions\n\nEnv kwargs over each run's own (a key replaces the run's whole node).",
         "\n".join(md_head(["condition", "kind", "env kwargs"])
