@@ -70,3 +70,13 @@ def test_without_sb3_the_default_run_skips_it_and_parts_sb3_fails(monkeypatch):
         bench_agent.run(parts="sb3")
     with pytest.raises(ValueError, match="parts"):
         bench_agent.run(parts="sb2")
+
+
+def test_resolution_part_times_every_size_against_the_papers(monkeypatch):
+    monkeypatch.setattr(bench_agent, "RESOLUTIONS", ((64, 64), (56, 56)))
+    result = bench_agent.resolution(batches=(2,), updates=2, windows=2, warmup=1)
+    rows = result["rows"]
+    assert [(r["height"], r["width"]) for r in rows] == [(64, 64), (56, 56)]
+    assert rows[0]["over_120x160"] == 1.0 and rows[1]["updates_per_s"] > 0
+    assert all(len(r["blocks"]) == 2 and "loadavg_before" in r["blocks"][0] for r in rows)
+    assert result["recipe"] == "pixels_drq"

@@ -454,6 +454,56 @@ def compare_sb3(kind: str, batch_size: int, updates: int = 2, windows: int = 5, 
     }
 
 
+RESOLUTIONS = ((120, 160), (60, 80), (64, 64))
+"""Frame sizes the resolution part measures: the paper's, half of it, and a square one as
+small as the paper's CNN takes with room to spare (it needs 50 x 50)."""
+
+
+def resolution(device: str = "cpu", threads: int = 1, batches: tuple[int, ...] = (64, 128),
+               updates: int = 4, windows: int = 5, warmup: int = 2) -> dict[str, Any]:
+    """Issue 38's input-size lever: the pixel recipe's agent (pixels_drq: shared encoder,
+    DrQ shifts, its bf16 and channels_last settings) at each of RESOLUTIONS and `batches`, its
+    timed blocks interleaved across the sizes (order rotated each window) so the load hits
+    every size alike; the ratio of each size's median updates/s to 120 x 160's at that batch."""
+    import gymnasium as gym
+
+    from driving.training.factory import make_agent
+
+    torch.set_num_threads(threads)
+    action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    rows: list[dict[str, Any]] = []
+    for batch_size in batches:
+        algo = _recipe_algo(RECIPES["pixels"], batch_size, device)
+        steps, blocks = {}, {}
+        for h, w in RESOLUTIONS:
+            shape = (h, w, 3)
+            torch.manual_seed(0)
+            agent = make_agent(algo, gym.spaces.Box(0, 255, shape, np.uint8), action_space)
+            batch = _batch(shape, batch_size)
+
+            def step(n: int, agent: Any = agent, batch: Batch = batch) -> None:
+                for _ in range(n):
+                    agent.update(batch)
+
+            step(warmup)
+            steps[(h, w)], blocks[(h, w)] = step, []
+        sizes = list(RESOLUTIONS)
+        for window in range(windows):
+            for size in sizes[window % len(sizes):] + sizes[:window % len(sizes)]:
+                blocks[size].append(_rate_block(steps[size], updates))
+        base = statistics.median(b["updates_per_s"] for b in blocks[RESOLUTIONS[0]])
+        for (h, w), timed in blocks.items():
+            rate = statistics.median(b["updates_per_s"] for b in timed)
+            rows.append({"height": h, "width": w, "batch_size": batch_size,
+                         "updates_per_s": round(rate, 3), "over_120x160": round(rate / base, 3),
+                         "updates_per_cpu_s": statistics.median(b["updates_per_cpu_s"] or 0.0
+                                                                for b in timed),
+                         "blocks": timed})
+            print(json.dumps({k: v for k, v in rows[-1].items() if k != "blocks"}), flush=True)
+    return {"recipe": RECIPES["pixels"], "torch_threads": threads, "device": device,
+            "updates_per_block": updates, "windows": windows, "rows": rows}
+
+
 TARGETS = {"pixels": 3.0, "vector": 2.0}
 """Issue 38's targets: ours over SB3's TD3 in updates/s, pixels (CnnPolicy) and vectors at
 batch 256 (MlpPolicy)."""
@@ -563,14 +613,15 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
         vector_batches: tuple[int, ...] = (64, 256), parts: str = "ours,sb3",
         sb3_threads: int = 1, sb3_pixel_batch: int = 64, sb3_vector_batch: int = 256,
-        sb3_windows: int = 5) -> dict[str, Any]:
+        sb3_windows: int = 5, resolution_batches: tuple[int, ...] = (64, 128)) -> dict[str, Any]:
     """Measure, write the JSON to `out_path` (when given) and return it. Batch sizes: a
     tuple, or one int. parts: "ours" (our configurations), "sb3" (ours against SB3's TD3,
-    on `sb3_threads` threads) or both; without SB3 installed (the dev extra) the default
+    on `sb3_threads` threads), "resolution" (the pixel recipe at 120 x 160, 60 x 80 and 64 x 64,
+    on `sb3_threads` threads, batches `resolution_batches`) or a comma list; without SB3 installed (the dev extra) the default
     skips its part and says so, and parts=sb3 fails."""
     wanted = set(parts.split(","))
-    if not wanted or not wanted <= {"ours", "sb3"}:
-        raise ValueError(f"parts={parts!r}: ours, sb3 or ours,sb3")
+    if not wanted or not wanted <= {"ours", "sb3", "resolution"}:
+        raise ValueError(f"parts={parts!r}: a comma list of ours, sb3, resolution")
     result: dict[str, Any] = {
         "what": "TD3 gradient updates per second on random batches (no env, no sampling)",
         "machine": {"processor": platform.processor() or platform.machine(),
@@ -588,6 +639,10 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
     if "sb3" in wanted:
         result["vs_sb3"] = vs_sb3(device, sb3_threads, sb3_pixel_batch, sb3_vector_batch,
                                   sb3_windows, required=wanted == {"sb3"})
+    if "resolution" in wanted:
+        batches = resolution_batches
+        result["resolution"] = resolution(device, sb3_threads, tuple(batches) if isinstance(
+            batches, tuple | list) else (int(batches),))
     if out_path is not None:
         write_text(out_path, json.dumps(result, indent=2))
     return result

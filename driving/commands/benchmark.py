@@ -8,6 +8,7 @@
     duckdrive benchmark memory [phases=switch,cycles,reset]  # RSS across maps, 6 x 6 reset ms
     duckdrive benchmark env out=docs/benchmarks/env.json
     duckdrive benchmark agent num_threads=1 pixel_batches=64 vector_batches=64  # a quick look
+    duckdrive benchmark agent parts=resolution   # the pixel recipe at 120x160, 60x80, 64x64
 
 Every figure carries the /proc/loadavg read beside it: this machine is shared.
 Not a Hydra command: `key=value` arguments go to the suite's run() as they are.
