@@ -267,3 +267,17 @@ def test_curve_panels_follow_the_grid_with_at_most_six_series():
     assert panels[0] == ("raw CNN", ["row 0", "row 1"]) and panels[1] == ("encoded", ["row 2"])
     assert all(len(names) <= PANEL_SERIES for _, names in panels)
     assert sorted(n for _, names in panels for n in names) == sorted(rows)  # each row once
+
+
+def test_runs_named_by_a_nested_folder_are_archived_apart(tmp_path):
+    from driving.analysis.results import archive_run
+
+    for seed in (0, 1):
+        run = tmp_path / "runs" / f"seed{seed}" / "td3"
+        run.mkdir(parents=True)
+        (run / "report_eval_own.json").write_text(f'{{"seed": {seed}}}')
+        archive_run(run, tmp_path / "data", f"seed{seed}/td3")
+    kept = sorted(p.relative_to(tmp_path / "data").as_posix()
+                  for p in (tmp_path / "data").rglob("report_eval_own.json"))
+    assert kept == ["seed0/td3/report_eval_own.json", "seed1/td3/report_eval_own.json"]
+    assert (tmp_path / "data" / "seed1" / "td3" / "report_eval_own.json").read_text() == '{"seed": 1}'

@@ -74,9 +74,11 @@ def is_archived(run: Path) -> bool:
     return not (run / "checkpoints").exists()
 
 
-def archive_run(run: Path, archive: Path) -> Path:
-    """Copy the run's evaluation caches, eval.jsonl and results.json to archive/<run name>/."""
-    kept = archive / run.name
+def archive_run(run: Path, archive: Path, folder: str | None = None) -> Path:
+    """Copy the run's evaluation caches, eval.jsonl and results.json to archive/<folder>/:
+    the run's folder as the spec names it under runs_root (seed0/td3 keeps seed1/td3 apart),
+    its own name by default."""
+    kept = archive / (folder or run.name)
     kept.mkdir(parents=True, exist_ok=True)
     for path in [*sorted(run.glob("report_eval_*.json")), *(run / f for f in ARCHIVE_FILES)]:
         if path.exists():
@@ -614,7 +616,7 @@ def write_report(runs_root: Path, out: Path, rows_cfg: dict[str, list[str]], pro
         run = runs_root / folder
         if (run.is_dir() and run.resolve() != (archive / folder).resolve()
                 and ((run / "checkpoints").exists() or (run / "results.json").exists())):
-            archive_run(run, archive)
+            archive_run(run, archive, folder)
     return write_text(out / "README.md", "\n\n".join(p for p in parts if p) + "\n")
 
 
