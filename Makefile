@@ -50,9 +50,13 @@ agent: install
 # (3 epochs), TD3 on its frozen 480-dim embeddings, 20 seeded evaluation episodes, a video.
 # Every stage resumes: collection at its first missing shard, pretraining is skipped once it
 # wrote probe.json (a stopped pretraining starts over), training continues its latest.pt.
-ENCODED ?= outputs/encoded/seed$(SEED)
+# FRAMES=5000: the fast path (docs/results/encoded_fast), five shards of FRAMES / 5 (the fifth
+# is the validation split), into outputs/encoded5000/seed$(SEED).
+FRAMES ?=
+ENCODED ?= outputs/encoded$(FRAMES)/seed$(SEED)
 encoded: install
-	$(DUCK) collect collect.out_dir=$(ENCODED)/frames seed=$(SEED)
+	$(DUCK) collect collect.out_dir=$(ENCODED)/frames seed=$(SEED) \
+	    $(if $(FRAMES),collect.total_frames=$(FRAMES) collect.shard_size=$(shell expr $(FRAMES) / 5))
 	test -f $(ENCODED)/autoencoder/probe.json || $(DUCK) pretrain seed=$(SEED) \
 	    pretrain.data_dir=$(ENCODED)/frames hydra.run.dir=$(ENCODED)/autoencoder
 	$(DUCK) train +recipe=encoded seed=$(SEED) train.resume=true hydra.run.dir=$(ENCODED)/td3 \
