@@ -609,6 +609,11 @@ def _ours(device: str, pixel_batches: tuple[int, ...],
     }
 
 
+def _batches(value: int | tuple[int, ...] | list[int]) -> tuple[int, ...]:
+    """Batch sizes as given on the command line: one int, or a tuple or list of them."""
+    return tuple(value) if isinstance(value, tuple | list) else (int(value),)
+
+
 def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
         num_threads: int | None = None, pixel_batches: tuple[int, ...] = (64, 256),
         vector_batches: tuple[int, ...] = (64, 256), parts: str = "ours,sb3",
@@ -631,18 +636,14 @@ def run(out_path: str | os.PathLike | None = None, device: str = "cpu",
     }
     if "ours" in wanted:
         torch.set_num_threads(num_threads or os.cpu_count() or 1)
-        pixel_batches, vector_batches = (tuple(b) if isinstance(b, tuple | list) else (int(b),)
-                                         for b in (pixel_batches, vector_batches))
-        result.update(_ours(device, pixel_batches, vector_batches))
+        result.update(_ours(device, _batches(pixel_batches), _batches(vector_batches)))
         # Where the earlier JSON had it; the SB3 rows carry their own thread count.
         result["machine"]["torch_threads"] = result.pop("torch_threads")
     if "sb3" in wanted:
         result["vs_sb3"] = vs_sb3(device, sb3_threads, sb3_pixel_batch, sb3_vector_batch,
                                   sb3_windows, required=wanted == {"sb3"})
     if "resolution" in wanted:
-        batches = resolution_batches
-        result["resolution"] = resolution(device, sb3_threads, tuple(batches) if isinstance(
-            batches, tuple | list) else (int(batches),))
+        result["resolution"] = resolution(device, sb3_threads, _batches(resolution_batches))
     if out_path is not None:
         write_text(out_path, json.dumps(result, indent=2))
     return result
