@@ -15,7 +15,7 @@ EXTRAS ?= dev
 STAMP := $(VENV)/.installed
 INSTALL_KEY := $(VENV)/.install-key
 
-.PHONY: install test drive agent agents encoded heldout lint benchmark clean FORCE
+.PHONY: install test drive agent agents encoded general heldout lint benchmark clean FORCE
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -63,6 +63,25 @@ encoded: install
 	    obs.checkpoint=$(ENCODED)/autoencoder/checkpoints/best.pt
 	$(DUCK) evaluate run=$(ENCODED)/td3 episodes=20 out=$(ENCODED)/eval
 	$(DUCK) render checkpoint=$(ENCODED)/td3 episodes=1 out=$(ENCODED)/video
+
+# An encoded agent for any Duckietown (docs/results/heldout_general): 10,000 frames from
+# large_loop and nine train-split maps with a new random look every segment, an autoencoder
+# with grey-world input normalisation, and TD3 with a new train-split map, look and robot
+# (actuation ranges) at every reset, evaluated during training on large_loop. Resumes as
+# `make encoded` does; into outputs/general/seed$(SEED).
+GENERAL ?= outputs/general/seed$(SEED)
+GENERAL_MAPS := [large_loop,train:1,train:2,train:3,train:4,train:5,train:6,train:7,train:8,train:9]
+general: install
+	$(DUCK) collect collect.out_dir=$(GENERAL)/frames seed=$(SEED) collect.total_frames=10000 \
+	    collect.shard_size=2000 'collect.maps=$(GENERAL_MAPS)' env.kwargs.randomize.enabled=true \
+	    collect.reset_every_segment=true
+	test -f $(GENERAL)/autoencoder/probe.json || $(DUCK) pretrain seed=$(SEED) \
+	    pretrain.data_dir=$(GENERAL)/frames pretrain.input_norm=grey_world \
+	    hydra.run.dir=$(GENERAL)/autoencoder
+	$(DUCK) train +recipe=encoded seed=$(SEED) train.resume=true hydra.run.dir=$(GENERAL)/td3 \
+	    obs.checkpoint=$(GENERAL)/autoencoder/checkpoints/best.pt 'env.kwargs.map={split:train}' \
+	    env.kwargs.randomize.enabled=true 'env.kwargs.actuation=$${env.randomize_actuation}' \
+	    '+eval.env_kwargs.map=large_loop'
 
 # Seeds of `make agent`: the time to a first clean lap across seeds (docs/results/agents).
 SEEDS ?= 0 1 2 3 4

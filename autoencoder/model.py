@@ -15,6 +15,13 @@ BatchNorm and ReLU as the table says; the last one ends in a sigmoid instead,
 because the target is an image in [0, 1] and BatchNorm + ReLU on the output would
 renormalise and clip it.
 
+Input normalisation (input_norm="grey_world", an option; the paper has none): each frame's
+channels are scaled so that their means are GREY_WORLD_MEAN (clipped to [0, 1]) before the
+encoder, and the reconstruction target is that normalised frame. A light's intensity and
+colour, a tinted ground and a camera's gain multiply each channel, so they cancel: the
+classic grey-world white balance, inside the model so that pretraining, the probe and the
+env wrapper all see the same input. It is stored in the checkpoint.
+
 After pretraining only the encoder is used: `encode(frames_uint8)` maps uint8
 HxWx3 frames to float32 [N, embedding_dim] in frozen, batched, no-grad calls.
 Sizes come from a dummy forward pass, never from a table.
@@ -32,6 +39,16 @@ from torch import nn
 from torch.nn import functional as F
 
 TABLE2_CHANNELS = (8, 16, 16, 32, 32)
+INPUT_NORMS = ("none", "grey_world")
+GREY_WORLD_MEAN = 0.4
+
+
+class GreyWorld(nn.Module):
+    """[N, C, H, W] in [0, 1] -> each image's channels scaled to mean GREY_WORLD_MEAN, clipped."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        mean = x.mean(dim=(2, 3), keepdim=True).clamp_min(1e-3)
+        return (x * (GREY_WORLD_MEAN / mean)).clamp_(0.0, 1.0)
 
 
 def _conv_block(c_in: int, c_out: int) -> nn.Sequential:
@@ -43,8 +60,13 @@ class ConvAutoencoder(nn.Module):
     """Table 2's convolutional autoencoder; the embedding is the flattened last pool."""
 
     def __init__(self, input_shape: Sequence[int] = (120, 160, 3),
-                 channels: Sequence[int] = TABLE2_CHANNELS, lane_head: bool = False):
+                 channels: Sequence[int] = TABLE2_CHANNELS, lane_head: bool = False,
+                 input_norm: str = "none"):
         super().__init__()
+        if input_norm not in INPUT_NORMS:
+            raise ValueError(f"input_norm must be one of {INPUT_NORMS}, got {input_norm!r}")
+        self.input_norm = input_norm
+        self.normalize = GreyWorld() if input_norm == "grey_world" else nn.Identity()
         height, width, in_channels = (int(v) for v in input_shape)
         self.input_shape = (height, width, in_channels)
         self.channels = tuple(int(c) for c in channels)
@@ -79,12 +101,16 @@ class ConvAutoencoder(nn.Module):
         return x, indices, sizes
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Reconstruct float images [N, C, H, W] in [0, 1]."""
+        """Reconstruct float images [N, C, H, W] in [0, 1] (of the normalised input: `target`)."""
         return self.reconstruct(x)[0]
 
+    def target(self, x: torch.Tensor) -> torch.Tensor:
+        """What a reconstruction of x is compared with: x after the input normalisation."""
+        return self.normalize(x)
+
     def reconstruct(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """(reconstruction, the lane head's prediction [N, 3] or None without a head)."""
-        code, indices, sizes = self._encode(x, True)
+        """(reconstruction of target(x), the lane head's prediction [N, 3] or None without a head)."""
+        code, indices, sizes = self._encode(self.normalize(x), True)
         y = code
         for block, idx, size in zip(self.decoder, indices[::-1], sizes[::-1], strict=True):
             y = block(F.max_unpool2d(y, idx, 2, 2, output_size=size))
@@ -93,7 +119,7 @@ class ConvAutoencoder(nn.Module):
 
     def embed(self, x: torch.Tensor) -> torch.Tensor:
         """Float images [N, C, H, W] in [0, 1] -> embeddings [N, embedding_dim] (with grad)."""
-        code, _, _ = self._encode(x, False)
+        code, _, _ = self._encode(self.normalize(x), False)
         return code.flatten(1)
 
     @torch.no_grad()
@@ -138,7 +164,7 @@ class ConvAutoencoder(nn.Module):
         `encode` to float rounding (about 1e-6), about 25 % faster on one CPU frame."""
         from torch.nn.utils.fusion import fuse_conv_bn_eval
 
-        layers: list[nn.Module] = []
+        layers: list[nn.Module] = [GreyWorld()] if self.input_norm == "grey_world" else []
         for block in self.encoder:
             conv, bn = block[0], block[1]
             layers += [fuse_conv_bn_eval(copy.deepcopy(conv).eval(), copy.deepcopy(bn).eval()),
@@ -149,7 +175,7 @@ class ConvAutoencoder(nn.Module):
     def model_config(self) -> dict:
         """What rebuilds this module (stored in checkpoints)."""
         return {"input_shape": list(self.input_shape), "channels": list(self.channels),
-                "lane_head": self.lane_head is not None}
+                "lane_head": self.lane_head is not None, "input_norm": self.input_norm}
 
 
 LANE_TARGETS = ("lane_dist / 0.1 m", "sin(lane_angle)", "cos(lane_angle)")
@@ -201,6 +227,9 @@ def load_autoencoder(path, device: str | torch.device = "cpu",
     try:
         trained_on = tuple(int(v) for v in payload["input_shape"])
         channels, lane_head = payload["model"]["channels"], bool(payload["model"].get("lane_head", False))
+        input_norm = str(payload["model"].get("input_norm", "none"))  # none before it existed
+        if input_norm not in INPUT_NORMS:
+            raise ValueError(f"model.input_norm {input_norm!r} is not one of {INPUT_NORMS}")
         if len(trained_on) != 3:
             raise ValueError(f"input_shape {payload['input_shape']!r} is not (H, W, C)")
     except (KeyError, TypeError, ValueError, AttributeError) as err:
@@ -211,7 +240,7 @@ def load_autoencoder(path, device: str | torch.device = "cpu",
             f"autoencoder checkpoint {path} was trained on {trained_on[0]} x {trained_on[1]} x "
             f"{trained_on[2]} frames, but the env gives {' x '.join(str(int(v)) for v in input_shape)}"
             " (set obs.height/obs.width to match, or pretrain on frames of this size)")
-    model = ConvAutoencoder(trained_on, channels, lane_head)
+    model = ConvAutoencoder(trained_on, channels, lane_head, input_norm)
     if model.embedding_dim != int(payload["embedding_dim"]):
         raise CheckpointMismatch(
             f"autoencoder checkpoint {path} records an embedding of {payload['embedding_dim']} "

@@ -60,7 +60,7 @@ def train_step(model: ConvAutoencoder, optimizer: torch.optim.Optimizer, frames:
     x = to_input(frames, channels_last)
     with _autocast(x.device, bf16):
         recon, pred = model.reconstruct(x)
-    loss = F.mse_loss(recon.float(), x)
+    loss = F.mse_loss(recon.float(), model.target(x))
     total = loss
     if lane_weight > 0 and lane is not None:
         total = loss + lane_weight * lane_loss(pred, *lane)
@@ -81,7 +81,7 @@ def evaluate(model: ConvAutoencoder, frames: torch.Tensor, batch_size: int, devi
         x = to_input(frames[start:start + batch_size].to(device), channels_last)
         with _autocast(device, bf16):
             recon = model(x)
-        total += float(F.mse_loss(recon.float(), x, reduction="sum"))
+        total += float(F.mse_loss(recon.float(), model.target(x), reduction="sum"))
     model.train(was_training)
     return total / (len(frames) * int(np.prod(frames.shape[1:])))
 
@@ -183,7 +183,8 @@ def _pretrain(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     log.info("data %s: %d train, %d validation frames of %s", p.data_dir, len(train_set),
              len(val_set), "x".join(map(str, train_set.frame_shape)))
     lane_weight = float(p.get("lane_head_weight") or 0.0)
-    model = ConvAutoencoder(train_set.frame_shape, p.channels, lane_head=lane_weight > 0).to(device)
+    model = ConvAutoencoder(train_set.frame_shape, p.channels, lane_head=lane_weight > 0,
+                            input_norm=str(p.get("input_norm") or "none")).to(device)
     lanes = lane_targets(train_set.meta["lane"]) if lane_weight > 0 else None
     bf16, channels_last = use_bf16(p.bf16, device, "pretrain.bf16"), bool(p.channels_last)
     if channels_last:

@@ -41,6 +41,10 @@ pretrain:
   # sin and cos of the heading error from the shards' lane records); 0: the paper's plain
   # reconstruction. The head is dropped after pretraining (agents read the embedding).
   lane_head_weight: 0.0
+  # Input normalisation inside the model (autoencoder/model.py): none (the paper) or
+  # grey_world (each frame's channel means scaled to one value: a light's intensity and colour,
+  # a ground tint and a camera gain cancel). Stored in the checkpoint; the env wrapper uses it.
+  input_norm: none
   # After training: a linear (ridge) probe of the best encoder's embedding for lane distance
   # and heading on this many train and validation frames, R^2 logged; 0: off.
   probe_frames: 2500

@@ -14,7 +14,13 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from autoencoder.data import FrameDataset, complete_shards, read_shard, split_of
-from autoencoder.model import CheckpointMismatch, ConvAutoencoder, checkpoint_payload
+from autoencoder.model import (
+    CheckpointMismatch,
+    ConvAutoencoder,
+    checkpoint_payload,
+    load_autoencoder,
+    to_input,
+)
 from autoencoder.pretrain import pretrain
 from driving import checkpoint
 from driving.checkpoint import CheckpointError
@@ -101,6 +107,33 @@ def test_encode_is_frozen_batched_and_matches_embed():
         model.encode(frames.astype(np.float32))
     with pytest.raises(ValueError, match="60, 80, 3"):
         model.encode(frames[:, :30])
+
+
+def test_grey_world_input_cancels_a_light_and_a_gain_and_is_saved(tmp_path):
+    torch.manual_seed(0)
+    model = ConvAutoencoder((60, 80, 3), input_norm="grey_world").eval()
+    rng = np.random.default_rng(0)
+    frames = rng.integers(20, 120, (3, 60, 80, 3)).astype(np.float64)
+    # a darker, bluer light and a camera gain: each channel multiplied by one factor
+    cast = np.clip(frames * np.array([0.55, 0.6, 0.8]) * 1.3, 0, 255)
+    a, b = (model.encode(np.round(f).astype(np.uint8)) for f in (frames, cast))
+    assert np.abs(a - b).max() < 0.02 * np.abs(a).max()  # rounding to uint8 only
+    xs = [to_input(torch.from_numpy(np.round(f).astype(np.uint8))) for f in (frames, cast)]
+    assert (model.target(xs[0]) - model.target(xs[1])).abs().mean() < 0.01
+    plain = ConvAutoencoder((60, 80, 3))  # without it the encoder's input moves
+    assert (plain.target(xs[0]) - plain.target(xs[1])).abs().mean() > 0.03
+    x = torch.rand(2, 3, 60, 80)
+    target = model.target(x)
+    assert target.mean(dim=(2, 3)).sub(0.4).abs().max() < 0.05  # channel means at 0.4
+    # saved, reloaded and used by the env wrapper's fused encoder alike
+    path = checkpoint.save(tmp_path / "gw.pt", checkpoint_payload(model))
+    loaded = load_autoencoder(path)
+    assert loaded.input_norm == "grey_world"
+    frames_u8 = np.round(frames).astype(np.uint8)
+    fused = loaded.inference_encoder()(to_input(torch.from_numpy(frames_u8), channels_last=True))
+    np.testing.assert_allclose(fused.numpy(), a, rtol=1e-4, atol=1e-5)
+    with pytest.raises(ValueError, match="input_norm"):
+        ConvAutoencoder((60, 80, 3), input_norm="gray")
 
 
 def test_round_trip_on_a_tiny_set():

@@ -197,6 +197,46 @@ def test_trim_turns_left_gain_scales_and_noise_is_seeded():
     assert clean[1]["wheels"] == pytest.approx((0.4, 0.45))
 
 
+def test_actuation_ranges_draw_each_episode_from_the_seed():
+    p = ActuationParams(delay_s_range=(0.0, 0.1), gain_range=(0.9, 1.1), trim_range=(-0.05, 0.05))
+    a, b = Actuator(p, 1 / 30), Actuator(p, 1 / 30)
+    draws = []
+    for rng_a, rng_b in zip(*(map(np.random.default_rng, range(40)) for _ in range(2)), strict=True):
+        a.reset(rng_a)
+        b.reset(rng_b)
+        assert (a.delay, a.params) == (b.delay, b.params)  # the same seed, the same robot
+        assert 0 <= a.delay <= 3 and 0.9 <= a.params.gain <= 1.1 and -0.05 <= a.params.trim <= 0.05
+        draws.append((a.delay, a.params.gain, a.params.trim))
+    assert len({d for d, _, _ in draws}) == 4  # every whole step of delay from 0 to 3 occurs
+    assert len({g for _, g, _ in draws}) == 40
+    seed = next(k for k in range(40) if draws[k][0] == 3)
+    a.reset(np.random.default_rng(seed))  # the drawn robot drives: 3 steps late, its gain and trim
+    out = [a(0.5, 0.5, None) for _ in range(4)]
+    g, t = a.params.gain, a.params.trim
+    assert out[:3] == [(0.0, 0.0)] * 3 and out[3] == pytest.approx((0.5 * (g - t), 0.5 * (g + t)))
+    with pytest.raises(ValueError, match="pass the env's RNG"):
+        a.reset()
+
+
+def test_actuation_ranges_are_checked_and_replace_their_fixed_field():
+    for bad, match in (({"gain_range": (1.1, 0.9)}, "gain_range: need finite lo <= hi"),
+                       ({"trim_range": (0.0,)}, r"trim_range: need \[lo, hi\]"),
+                       ({"delay_s_range": (-0.1, 0.1)}, "a delay must be >= 0"),
+                       ({"gain": 1.2, "gain_range": (0.9, 1.1)}, "replaces env.actuation.gain")):
+        with pytest.raises(ValueError, match=match):
+            Actuator(ActuationParams(**bad), 1 / 30)
+    # in the env: seeded episodes reproduce, and each reset draws a new robot
+    kw = dict(map="straight", actuation={"gain_range": [0.8, 1.2], "delay_s_range": [0.0, 0.1]})
+    e = gym.make(ENV_ID, **kw)
+    robots = []
+    for seed in (0, 1, 0):
+        e.reset(seed=seed)
+        act = e.unwrapped.actuator
+        robots.append((act.delay, act.params.gain))
+    e.close()
+    assert robots[0] == robots[2] and robots[0] != robots[1]
+
+
 # -- moving parts and optional objects --------------------------------------------------------
 LANE_X = 0.8775 + 0.117  # the straight's northbound right-lane centre
 

@@ -12,6 +12,15 @@ defaults:
 # room for a lap of large_loop (14.2 m) from any start at the speed floor's 0.9 m/s.
 eval_max_episode_steps: 1000
 
+# Actuation randomisation for training (ActuationParams' *_range fields): each reset draws a
+# robot up to 0.13 s late, with gain 0.85-1.15 and trim -0.07..0.07, so the suite's actuation
+# conditions (delay 0.1 s, trim +-0.05, gain +-10 %) lie inside the training draws. Train with
+# 'env.kwargs.actuation=${env.randomize_actuation}' (the env ignores this node).
+randomize_actuation:
+  delay_s_range: [0.0, 0.13]
+  gain_range: [0.85, 1.15]
+  trim_range: [-0.07, 0.07]
+
 # The held-out appearance set: ranges outside the training ones (RandomizeParams), for evaluation only
 # (the env ignores this node; it is not under kwargs). Evaluate on it with
 #   python scripts/evaluate.py ... 'env.kwargs.randomize=${env.held_out_randomize}'

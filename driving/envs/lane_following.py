@@ -400,7 +400,7 @@ class LaneFollowingEnv(gym.Env):
         self._episode_map(options.get("map"))  # first: a seed names its episode's map
         self.movers.reset(self.np_random if self.movers.movers else None)
         self._place_movers()
-        self.actuator.reset()
+        self.actuator.reset(self.np_random)
         pose = options.get("pose") or self.fixed_start()
         x, y, heading = self._checked_pose(pose) if pose is not None else self.sample_pose()
         self.state = RobotState(x, y, heading)
