@@ -48,6 +48,7 @@ suites:
       trim_-0.05: {trim: -0.05}
       gain_x1.1: {gain: 1.1}
       gain_x0.9: {gain: 0.9}
+    appearance_knobs: false  # true: each held-out knob alone as a diagnostic row (not in the overall)
     camera:                  # camera jitter alone: the held-out set's camera ranges, no other knob
       enabled: true
       light_azimuth_deg: null

@@ -16,7 +16,9 @@ from driving.analysis.suite import (
     held_out_maps,
     iqm,
     iqm_interval,
+    knob_conditions,
     performance_profile,
+    scored,
     stratified_resamples,
     trained_maps,
 )
@@ -119,6 +121,25 @@ def test_suite_perturbations_are_the_issues_and_camera_jitter_alone():
     assert camera["enabled"] and drawn and all(k.startswith("camera_") for k in drawn)
     assert suite["appearance_held_out"].env_kwargs["randomize"]["light_intensity"] == [0.5, 0.75]
     assert len(set(suite)) == len(suite)  # names are the caches' file names
+
+
+def test_appearance_knobs_are_diagnostics_one_knob_at_a_time():
+    spec = _heldout()
+    plain_suite = conditions(spec, trained=set())
+    assert not [c for c in plain_suite if c.kind == "appearance_knob"]  # off by default
+    knobs = {c.name: c.env_kwargs["randomize"] for c in knob_conditions(dict(spec.appearance))}
+    for name in ("knob_light_intensity", "knob_exposure", "knob_blur_sigma", "knob_distractors"):
+        assert name in knobs
+    for changed in knobs.values():
+        assert changed["enabled"] and len(changed) == 2  # one knob over the training ranges
+    # held-out ranges equal to the training ones (azimuth 0-360) and camera knobs are no row
+    assert "knob_light_azimuth_deg" not in knobs and not any("camera" in n for n in knobs)
+    assert knobs["knob_light_intensity"]["light_intensity"] == [0.5, 0.75]
+    from dataclasses import replace
+    with_knobs = conditions(replace(spec, appearance_knobs=True), trained=set())
+    counted = scored(with_knobs)
+    assert len(with_knobs) == len(plain_suite) + len(knobs)
+    assert [with_knobs[k] for k in counted] == plain_suite  # the overall counts what it did
 
 
 def test_trained_maps_refuse_the_test_split():

@@ -60,7 +60,8 @@ class Condition:
     name: str
     """File-safe: it names the cache (report_eval_suite_<name>.json)."""
     kind: str
-    """train_map | test_map | shipped_map | appearance | actuation | camera."""
+    """train_map | test_map | shipped_map | appearance | actuation | camera | appearance_knob
+    (a diagnostic: not in the overall score nor the profile)."""
     env_kwargs: dict = field(default_factory=dict)
 
 
@@ -88,6 +89,9 @@ class SuiteSpec:
     """condition name -> env.actuation node (delay, trim, gain)."""
     camera: dict | None = None
     """An env.randomize node that jitters only the camera; None: no such condition."""
+    appearance_knobs: bool = False
+    """Diagnostic rows: each non-camera knob of `appearance` alone, the training ranges for the
+    rest (which knob breaks an agent); kept out of the overall score and the profile."""
     score: str = "success"
     """The summary key that scores a run on a condition (a rate in [0, 1])."""
     reps: int = 50_000
@@ -163,6 +167,36 @@ def conditions(spec: SuiteSpec, trained: set[str]) -> list[Condition]:
             for name, node in spec.actuation.items()]
     if spec.camera:
         out.append(Condition("camera_jitter", "camera", {"randomize": dict(spec.camera)}))
+    if spec.appearance and spec.appearance_knobs:
+        out += knob_conditions(dict(spec.appearance))
+    return out
+
+
+DIAGNOSTIC_KINDS = frozenset({"appearance_knob"})
+
+
+def scored(suite: list[Condition]) -> list[int]:
+    """The columns the overall score and the profile count (every kind but the diagnostics)."""
+    return [k for k, c in enumerate(suite) if c.kind not in DIAGNOSTIC_KINDS]
+
+
+def knob_conditions(appearance: dict) -> list[Condition]:
+    """One condition per knob of the held-out set that differs from the training range
+    (RandomizeParams' default), camera knobs excepted (camera_jitter has them)."""
+    from driving.envs.randomization import RandomizeParams
+
+    train = RandomizeParams(enabled=True)
+    out = []
+    for knob, value in appearance.items():
+        if knob == "enabled" or knob.startswith("camera_") or not hasattr(train, knob):
+            continue
+        default = getattr(train, knob)
+        same = (value is None and default is None) or (
+            value is not None and default is not None
+            and np.allclose(np.atleast_1d(value), np.atleast_1d(default)))
+        if not same:
+            out.append(Condition(_slug(f"knob_{knob}"), "appearance_knob",
+                                 {"randomize": {"enabled": True, knob: value}}))
     return out
 
 
@@ -333,7 +367,8 @@ def table(result: dict, spec: SuiteSpec) -> str:
         columns = [k for k, c in enumerate(suite) if c.kind == kind]
         if len(columns) > 1:
             groups.append((f"**all {kind.replace('_', ' ')}s ({len(columns)})**", kind, columns))
-    groups.append((f"**overall ({len(suite)} conditions)**", "all", list(range(len(suite)))))
+    counted = scored(suite)
+    groups.append((f"**overall ({len(counted)} conditions)**", "all", counted))
     for label, kind, columns in groups:
         cells = [_cell(score_matrix(r, spec.score)[:, columns], spec, rng) for r in rows.values()]
         lines.append(md_row([label, kind, *cells, *(_lanedir_share(rows[n], columns) for n in shares)]))
@@ -350,8 +385,9 @@ def profile_plot(result: dict, spec: SuiteSpec, out_png: Path) -> Path:
     taus = np.linspace(0.0, 1.0, 101)
     rng = np.random.default_rng(spec.bootstrap_seed)
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    counted = scored(result["conditions"])
     for i, (name, row) in enumerate(result["rows"].items()):
-        scores = score_matrix(row, spec.score)
+        scores = score_matrix(row, spec.score)[:, counted]
         if np.isnan(scores).any():
             continue
         profile, lo, hi = performance_profile(scores, taus, spec.profile_reps, rng)
@@ -366,7 +402,7 @@ def profile_plot(result: dict, spec: SuiteSpec, out_png: Path) -> Path:
     ax.set_xlim(-0.01, 1.01)  # the drop at tau = 1 (every score 1.0) stays in view
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
-    ax.set_title(f"performance profile over {len(result['conditions'])} held-out conditions "
+    ax.set_title(f"performance profile over {len(counted)} held-out conditions "
                  "(band: 95 % stratified bootstrap)", fontsize=9)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False, fontsize=8)
     fig.tight_layout()
@@ -387,7 +423,8 @@ def write_suite_report(groups: dict[str, list[Path]], spec: SuiteSpec, out: Path
     suite: list[Condition] = result["conditions"]
     profile_plot(result, spec, out / "profile.png")
     scores = {name: score_matrix(row, spec.score) for name, row in result["rows"].items()}
-    overall = {name: float(iqm(s.reshape(-1))) for name, s in scores.items()}
+    counted = scored(suite)
+    overall = {name: float(iqm(s[:, counted].reshape(-1))) for name, s in scores.items()}
     data = {"command": command, "protocol": spec.protocol, "score": spec.score,
             "conditions": [{"name": c.name, "kind": c.kind, "env_kwargs": c.env_kwargs} for c in suite],
             "rows": {name: {"runs": row["runs"], "scores": scores[name].tolist(), "iqm": overall[name]}
