@@ -89,13 +89,19 @@ def evaluate(model: ConvAutoencoder, frames: torch.Tensor, batch_size: int, devi
 @torch.no_grad()
 def reconstruction_grid(model: ConvAutoencoder, frames: torch.Tensor, device: torch.device,
                         columns: int = 8) -> np.ndarray:
-    """uint8 image: rows of frames, each over its reconstruction, a 2-pixel gap between."""
+    """uint8 image: rows of frames, each over its reconstruction, a 2-pixel gap between (with
+    an input normalisation, the normalised frames: what the reconstruction is compared with)."""
     was_training = model.training
     model.eval()
-    recon = model(to_input(frames.to(device)))
+    x = to_input(frames.to(device))
+    recon = model(x)
     model.train(was_training)
-    recon = (recon.clamp(0, 1) * 255).round().byte().permute(0, 2, 3, 1).cpu().numpy()
-    originals = frames.cpu().numpy()
+
+    def image(t: torch.Tensor) -> np.ndarray:
+        return (t.clamp(0, 1) * 255).round().byte().permute(0, 2, 3, 1).cpu().numpy()
+
+    recon = image(recon)
+    originals = frames.cpu().numpy() if model.input_norm == "none" else image(model.target(x))
     n, h, w, c = originals.shape
     rows = math.ceil(n / columns)
     gap = 2
