@@ -15,7 +15,7 @@ EXTRAS ?= dev
 STAMP := $(VENV)/.installed
 INSTALL_KEY := $(VENV)/.install-key
 
-.PHONY: install test drive agent agents encoded general heldout lint benchmark clean FORCE
+.PHONY: install test drive agent agents encoded general heldout heldout_general lint benchmark clean FORCE
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -66,22 +66,38 @@ encoded: install
 
 # An encoded agent for any Duckietown (docs/results/heldout_general): 10,000 frames from
 # large_loop and nine train-split maps with a new random look every segment, an autoencoder
-# with grey-world input normalisation, and TD3 with a new train-split map, look and robot
-# (actuation ranges) at every reset, evaluated during training on large_loop. Resumes as
-# `make encoded` does; into outputs/general/seed$(SEED).
+# with grey-world input normalisation (NORM), and TD3 with a new train-split map, look and
+# robot (actuation ranges: ACT) at every reset, evaluated during training on large_loop.
+# Resumes as `make encoded` does; into outputs/general/seed$(SEED). The report's ablation
+# without both levers: NORM=none ACT= GENERAL=outputs/encoded_general/seed$(SEED).
 GENERAL ?= outputs/general/seed$(SEED)
 GENERAL_MAPS := [large_loop,train:1,train:2,train:3,train:4,train:5,train:6,train:7,train:8,train:9]
+NORM ?= grey_world
+ACT ?= $${env.randomize_actuation}
 general: install
 	$(DUCK) collect collect.out_dir=$(GENERAL)/frames seed=$(SEED) collect.total_frames=10000 \
 	    collect.shard_size=2000 'collect.maps=$(GENERAL_MAPS)' env.kwargs.randomize.enabled=true \
 	    collect.reset_every_segment=true
 	test -f $(GENERAL)/autoencoder/probe.json || $(DUCK) pretrain seed=$(SEED) \
-	    pretrain.data_dir=$(GENERAL)/frames pretrain.input_norm=grey_world \
+	    pretrain.data_dir=$(GENERAL)/frames pretrain.input_norm=$(NORM) \
 	    hydra.run.dir=$(GENERAL)/autoencoder
 	$(DUCK) train +recipe=encoded seed=$(SEED) train.resume=true hydra.run.dir=$(GENERAL)/td3 \
 	    obs.checkpoint=$(GENERAL)/autoencoder/checkpoints/best.pt 'env.kwargs.map={split:train}' \
-	    env.kwargs.randomize.enabled=true 'env.kwargs.actuation=$${env.randomize_actuation}' \
+	    env.kwargs.randomize.enabled=true $(if $(ACT),'env.kwargs.actuation=$(ACT)') \
 	    '+eval.env_kwargs.map=large_loop'
+
+# Three seeds of `make general`, three of its ablation, and the held-out suite over them with
+# the appearance knobs one at a time, 2 episodes per condition (an encoded episode renders
+# every frame).
+GENERAL_SEEDS ?= 0 1 2
+GENERAL_RUNS = $(call commas,$(foreach s,$(GENERAL_SEEDS),outputs/$(1)/seed$(s)/td3))
+heldout_general: install
+	for s in $(GENERAL_SEEDS); do $(MAKE) --no-print-directory general SEED=$$s || exit 1; \
+	    $(MAKE) --no-print-directory general SEED=$$s NORM=none ACT= \
+	    GENERAL=outputs/encoded_general/seed$$s || exit 1; done
+	$(DUCK) evaluate suite=heldout suites.heldout.episodes=2 suites.heldout.appearance_knobs=true \
+	    out=docs/results/heldout_general \
+	    'runs={encoded_general:[$(call GENERAL_RUNS,encoded_general)],general:[$(call GENERAL_RUNS,general)]}'
 
 # Seeds of `make agent`: the time to a first clean lap across seeds (docs/results/agents).
 SEEDS ?= 0 1 2 3 4
