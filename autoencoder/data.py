@@ -209,20 +209,28 @@ class FrameDataset(Dataset):
     """
 
     def __init__(self, root: str | os.PathLike, split: str = "train",
-                 max_frames: int | None = None):
+                 max_frames: int | None = None, canonical: bool = False):
+        """canonical: also load each frame's plain-look rendering (`self.canonical`, the same
+        shape; shards collected with collect.canonical=true), an error naming the shard where
+        it is missing."""
         self.root = Path(root)
         self.split = split
         shards = list_shards(root, split)
         if not shards:
             raise FileNotFoundError(f"no {split} shards under {self.root / split} "
                                     "(run scripts/collect_frames.py collect.out_dir=...)")
-        parts, meta, count = [], {k: [] for k in FIELDS if k != "frames"}, 0
+        parts, meta, count, plain = [], {k: [] for k in FIELDS if k != "frames"}, 0, []
         for p in shards:
             shard = read_shard(p)
             _check_arrays(p, shard)  # misaligned lane targets would skew the probe and the head
             take = len(shard["frames"]) if max_frames is None else min(len(shard["frames"]),
                                                                        max_frames - count)
             parts.append(shard["frames"][:take])
+            if canonical:
+                if "canonical" not in shard or shard["canonical"].shape != shard["frames"].shape:
+                    raise ShardError(f"frame shard {p} has no canonical frames of its frames' shape "
+                                     "(collect with collect.canonical=true for pretrain.target=canonical)")
+                plain.append(shard["canonical"][:take])
             for k in meta:
                 meta[k].append(shard[k][:take])
             count += take
@@ -232,6 +240,7 @@ class FrameDataset(Dataset):
         if len(shapes) != 1:
             raise ValueError(f"shards under {self.root / split} have frames of several shapes {shapes}")
         self.frames = torch.from_numpy(np.concatenate(parts))
+        self.canonical = torch.from_numpy(np.concatenate(plain)) if canonical else None
         self.meta = {k: np.concatenate(v) for k, v in meta.items()}
         self.frame_shape = tuple(self.frames.shape[1:])
 

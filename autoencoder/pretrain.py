@@ -51,8 +51,11 @@ def lane_loss(pred: torch.Tensor | None, targets: torch.Tensor | None,
 
 def train_step(model: ConvAutoencoder, optimizer: torch.optim.Optimizer, frames: torch.Tensor,
                bf16: bool = False, channels_last: bool = False, lane: tuple | None = None,
-               lane_weight: float = 0.0) -> float:
+               lane_weight: float = 0.0, targets: torch.Tensor | None = None) -> float:
     """One Adam step on a uint8 batch [N, H, W, C]; returns the batch MSE.
+
+    targets: uint8 frames to reconstruct instead of the input (the canonical look); None:
+    the input itself.
 
     lane: (targets, mask) of lane_targets for the batch; with lane_weight > 0 and a model
     with a lane head, lane_weight * the head's MSE is added to the reconstruction MSE.
@@ -60,7 +63,7 @@ def train_step(model: ConvAutoencoder, optimizer: torch.optim.Optimizer, frames:
     x = to_input(frames, channels_last)
     with _autocast(x.device, bf16):
         recon, pred = model.reconstruct(x)
-    loss = F.mse_loss(recon.float(), model.target(x))
+    loss = F.mse_loss(recon.float(), model.target(x if targets is None else to_input(targets, channels_last)))
     total = loss
     if lane_weight > 0 and lane is not None:
         total = loss + lane_weight * lane_loss(pred, *lane)
@@ -72,16 +75,21 @@ def train_step(model: ConvAutoencoder, optimizer: torch.optim.Optimizer, frames:
 
 @torch.no_grad()
 def evaluate(model: ConvAutoencoder, frames: torch.Tensor, batch_size: int, device: torch.device,
-             bf16: bool = False, channels_last: bool = False) -> float:
-    """Mean per-pixel MSE over `frames` (uint8 [N, H, W, C]) with BatchNorm frozen."""
+             bf16: bool = False, channels_last: bool = False,
+             targets: torch.Tensor | None = None) -> float:
+    """Mean per-pixel MSE over `frames` (uint8 [N, H, W, C]) with BatchNorm frozen, against
+    `targets` (the same shape) where given."""
     was_training = model.training
     model.eval()
     total = 0.0
     for start in range(0, len(frames), batch_size):
         x = to_input(frames[start:start + batch_size].to(device), channels_last)
+        if targets is not None:
+            x_target = to_input(targets[start:start + batch_size].to(device), channels_last)
         with _autocast(device, bf16):
             recon = model(x)
-        total += float(F.mse_loss(recon.float(), model.target(x), reduction="sum"))
+        total += float(F.mse_loss(recon.float(), model.target(x if targets is None else x_target),
+                                  reduction="sum"))
     model.train(was_training)
     return total / (len(frames) * int(np.prod(frames.shape[1:])))
 
@@ -146,14 +154,16 @@ def _pick(n: int, count: int, seed: int) -> torch.Tensor:
 
 
 def train_epoch(model, optimizer, frames_all, bar, device, bf16: bool, channels_last: bool,
-                lanes: tuple | None = None, lane_weight: float = 0.0) -> tuple[float, int, float]:
+                lanes: tuple | None = None, lane_weight: float = 0.0,
+                targets_all: torch.Tensor | None = None) -> tuple[float, int, float]:
     """One pass over the batches `bar` yields: (mean train MSE, images seen, seconds)."""
     model.train()
     started, seen, loss_sum = time.perf_counter(), 0, 0.0
     for idx in bar:
         frames = frames_all[idx].to(device, non_blocking=True)
         lane = None if lanes is None else (lanes[0][idx].to(device), lanes[1][idx].to(device))
-        loss = train_step(model, optimizer, frames, bf16, channels_last, lane, lane_weight)
+        targets = None if targets_all is None else targets_all[idx].to(device, non_blocking=True)
+        loss = train_step(model, optimizer, frames, bf16, channels_last, lane, lane_weight, targets)
         seen += len(idx)
         loss_sum += loss * len(idx)
         bar.set_postfix(loss=f"{loss:.5f}", img_s=f"{seen / (time.perf_counter() - started):.0f}")
@@ -181,8 +191,12 @@ def _pretrain(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     torch.set_flush_denormal(bool(p.get("flush_denormal", True)))
     torch.manual_seed(int(cfg.seed))
     device = torch.device(str(cfg.device))
-    train_set = FrameDataset(p.data_dir, "train", p.get("max_train_frames"))
-    val_set = FrameDataset(p.data_dir, "val", p.get("max_val_frames"))
+    target = str(p.get("target") or "frame")
+    if target not in ("frame", "canonical"):
+        raise ValueError(f"pretrain.target must be frame or canonical, got {target!r}")
+    canonical = target == "canonical"
+    train_set = FrameDataset(p.data_dir, "train", p.get("max_train_frames"), canonical)
+    val_set = FrameDataset(p.data_dir, "val", p.get("max_val_frames"), canonical)
     if train_set.frame_shape != val_set.frame_shape:
         raise ValueError(f"{p.data_dir}: train frames {train_set.frame_shape} but validation "
                          f"frames {val_set.frame_shape}")
@@ -210,9 +224,10 @@ def _pretrain(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
                        total=len(train_set) // batch_size or 1, desc=f"epoch {epoch}/{epochs}",
                        unit="batch", disable=not p.progress, leave=False)
             train_loss, seen, train_time = train_epoch(model, optimizer, train_set.frames, bar, device,
-                                                       bf16, channels_last, lanes, lane_weight)
+                                                       bf16, channels_last, lanes, lane_weight,
+                                                       train_set.canonical)
             val_loss = evaluate(model, val_set.frames, int(p.eval_batch_size), device, bf16,
-                                channels_last)
+                                channels_last, val_set.canonical)
             record = {"epoch": epoch, "loss": train_loss, "val_loss": val_loss,
                       "images_per_s": seen / train_time, "epoch_s": train_time}
             history.append(record)

@@ -33,6 +33,10 @@ collect:
   # Reset the env before every teleport: with env.kwargs.randomize.enabled=true each
   # segment gets its own appearance (otherwise one per shard and per termination).
   reset_every_segment: false
+  # Render every frame's pose a second time in the plain look (no randomisation, no movers,
+  # the nominal camera) into the shards' `canonical` array: the targets of an autoencoder that
+  # maps any look to one (pretrain.target=canonical). About twice the rendering.
+  canonical: false
   progress: true
 
 # Teleports draw poses this far from the lane centre and lane heading (env.sample_pose):

@@ -45,6 +45,11 @@ pretrain:
   # grey_world (each frame's channel means scaled to one value: a light's intensity and colour,
   # a ground tint and a camera gain cancel). Stored in the checkpoint; the env wrapper uses it.
   input_norm: none
+  # What the decoder rebuilds: frame (the input itself, the paper) or canonical (the same
+  # pose in the plain look, from shards collected with collect.canonical=true: the encoder must
+  # map every look to one, so the embedding drops the look; validation MSE is then against the
+  # canonical frames too).
+  target: frame
   # After training: a linear (ridge) probe of the best encoder's embedding for lane distance
   # and heading on this many train and validation frames, R^2 logged; 0: off.
   probe_frames: 2500

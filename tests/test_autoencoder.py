@@ -264,6 +264,42 @@ def test_two_epoch_pretraining_lowers_the_loss(frames_dir, tmp_path):
     assert all(math.isfinite(v) and v <= 1 for v in probe.values())
 
 
+def test_canonical_targets_are_the_same_pose_in_the_plain_look(tmp_path):
+    from autoencoder.data import ShardError
+
+    root = tmp_path / "frames"
+    collect_frames.collect(collect_cfg(root, "collect.total_frames=40", "collect.shard_size=20",
+                                       "collect.val_fraction=0.5", "collect.canonical=true",
+                                       "collect.reset_every_segment=true",
+                                       "env.kwargs.randomize.enabled=true"))
+    train = FrameDataset(root, "train", canonical=True)
+    assert train.canonical.shape == train.frames.shape and train.canonical.dtype == torch.uint8
+    assert (train.canonical.float() - train.frames.float()).abs().mean() > 3  # another look
+    # each canonical frame is the plain env's camera at the frame's pose
+    base = compose_cfg("collect", "collect.out_dir=unused", *SMALL)
+    from omegaconf import OmegaConf
+    env = make_env(OmegaConf.merge(base.env, {"kwargs": {"map": str(train.meta["map"][3]),
+                                                         "movers": {"enabled": False}}}),
+                   None, base.obs)
+    env.reset(seed=0)
+    again = env.unwrapped.teleport(*train.meta["pose"][3].astype(float))
+    env.close()
+    diff = np.abs(again.astype(int) - train.canonical[3].numpy().astype(int))
+    assert diff.mean() < 0.5, diff.mean()  # the pose is stored in float32: a few edge pixels move
+    cfg = compose_cfg("pretrain", f"pretrain.data_dir={root}", "pretrain.epochs=1",
+                      "pretrain.batch_size=8", "pretrain.progress=false", "pretrain.probe_frames=0",
+                      "pretrain.num_threads=1", "logger=none", "pretrain.target=canonical")
+    assert math.isfinite(pretrain(cfg, tmp_path / "ae")["best_val_loss"])
+    plain = tmp_path / "plain"
+    collect_frames.collect(collect_cfg(plain, "collect.total_frames=20", "collect.shard_size=10",
+                                       "collect.val_fraction=0.5"))
+    with pytest.raises(ShardError, match="collect.canonical=true"):
+        FrameDataset(plain, "train", canonical=True)
+    with pytest.raises(ValueError, match="pretrain.target"):
+        pretrain(compose_cfg("pretrain", f"pretrain.data_dir={plain}", "logger=none",
+                             "pretrain.target=plain"), tmp_path / "bad")
+
+
 class _PoseFrames:
     """A stand-in split whose "frames" are the lane poses themselves (dist, -, angle)."""
 

@@ -44,8 +44,9 @@ def _settings(cfg: DictConfig) -> dict[str, Any]:
             "controller": OmegaConf.to_container(c.controller, resolve=True),
             "env": OmegaConf.to_container(cfg.env, resolve=True),
             "frame_shape": [int(cfg.obs.height), int(cfg.obs.width), 3],
-            # only when on, so collections made before the option keep their manifest
-            **({"reset_every_segment": True} if c.get("reset_every_segment") else {})}
+            # only when on, so collections made before the options keep their manifest
+            **({"reset_every_segment": True} if c.get("reset_every_segment") else {}),
+            **({"canonical": True} if c.get("canonical") else {})}
 
 
 def _frame_record(env) -> tuple:
@@ -59,17 +60,19 @@ def _frame_record(env) -> tuple:
 
 def collect_shard(envs: dict[str, Any], size: int, rng: np.random.Generator,
                   teleport_every: int, controller_fraction: float, controller,
-                  reset_every_segment: bool = False) -> dict:
+                  reset_every_segment: bool = False, canonical: dict[str, Any] | None = None) -> dict:
     """`size` frames: teleport, then drive teleport_every steps; repeat.
 
     reset_every_segment: reset the env (seeded from rng) before each teleport, so a
     randomised env (env.kwargs.randomize) draws a new appearance for every segment
     instead of once per shard and per termination.
+    canonical: per map, an env in the plain look; each frame's pose is rendered there too,
+    into the shard's `canonical` array (the targets of a look-invariant autoencoder).
     """
     for env in envs.values():
         env.reset(seed=int(rng.integers(2**31)))
     names = sorted(envs)
-    frames, maps, poses, lanes, tiles, sources = [], [], [], [], [], []
+    frames, maps, poses, lanes, tiles, sources, plain = [], [], [], [], [], [], []
     env = None
     name = source = ""
     new_segment = True
@@ -84,6 +87,8 @@ def collect_shard(envs: dict[str, Any], size: int, rng: np.random.Generator,
             source = "controller" if rng.random() < controller_fraction else "random"
             new_segment = False
         pose, lane, tile = _frame_record(env)
+        if canonical is not None:
+            plain.append(canonical[name].unwrapped.teleport(*pose))
         frames.append(obs)
         maps.append(name)
         poses.append(pose)
@@ -99,9 +104,12 @@ def collect_shard(envs: dict[str, Any], size: int, rng: np.random.Generator,
         if terminated or truncated:
             env.reset(seed=int(rng.integers(2**31)))
             new_segment = True
-    return {"frames": np.stack(frames).astype(np.uint8), "map": np.array(maps),
-            "pose": np.array(poses, np.float32), "lane": np.array(lanes, np.float32),
-            "tile": np.array(tiles, np.int16), "source": np.array(sources)}
+    shard = {"frames": np.stack(frames).astype(np.uint8), "map": np.array(maps),
+             "pose": np.array(poses, np.float32), "lane": np.array(lanes, np.float32),
+             "tile": np.array(tiles, np.int16), "source": np.array(sources)}
+    if canonical is not None:
+        shard["canonical"] = np.stack(plain).astype(np.uint8)
+    return shard
 
 
 def collect(cfg: DictConfig) -> dict[str, Any]:
@@ -123,10 +131,16 @@ def collect(cfg: DictConfig) -> dict[str, Any]:
     if start:
         log.info("%s: %d of %d shards already complete, resuming", root, min(start, n_shards), n_shards)
     envs: dict[str, Any] = {}
+    plain: dict[str, Any] | None = {} if c.get("canonical") else None
     if start < n_shards:
         for name in settings["maps"]:
             env_cfg = OmegaConf.merge(cfg.env, {"kwargs": {"map": name}})
             envs[name] = make_env(env_cfg, None, cfg.obs)
+            if plain is not None:  # the same map in the plain look: no randomisation, no movers
+                plain_cfg = OmegaConf.merge(env_cfg, {"kwargs": {"randomize": {"enabled": False},
+                                                                 "movers": {"enabled": False}}})
+                plain[name] = make_env(plain_cfg, None, cfg.obs)
+                plain[name].reset(seed=0)
     controller = instantiate(c.controller)
     try:
         with logging_redirect_tqdm(), progress_bar(total=total, initial=min(start * size, total),
@@ -137,12 +151,12 @@ def collect(cfg: DictConfig) -> dict[str, Any]:
                 rng = np.random.default_rng([int(cfg.seed), k])
                 shard = collect_shard(envs, n, rng, int(c.teleport_every),
                                       float(c.controller_fraction), controller,
-                                      bool(c.get("reset_every_segment", False)))
+                                      bool(c.get("reset_every_segment", False)), plain)
                 path = write_shard(shard_path(root, k, val_fraction), **shard)
                 bar.update(n)
                 log.debug("wrote %s", path)
     finally:
-        for env in envs.values():
+        for env in [*envs.values(), *(plain or {}).values()]:
             env.close()
     splits = {s: sum(1 for k in range(n_shards) if shard_path(root, k, val_fraction).parent.name == s)
               for s in ("train", "val")}
