@@ -65,39 +65,45 @@ encoded: install
 	$(DUCK) render checkpoint=$(ENCODED)/td3 episodes=1 out=$(ENCODED)/video
 
 # An encoded agent for any Duckietown (docs/results/heldout_general): 10,000 frames from
-# large_loop and nine train-split maps with a new random look every segment, an autoencoder
-# with grey-world input normalisation (NORM), and TD3 with a new train-split map, look and
-# robot (actuation ranges: ACT) at every reset, evaluated during training on large_loop.
-# Resumes as `make encoded` does; into outputs/general/seed$(SEED). The report's ablation
-# without both levers: NORM=none ACT= GENERAL=outputs/encoded_general/seed$(SEED).
+# large_loop and nine train-split maps with a new random look every segment, each pose also
+# rendered in the plain look; an autoencoder that rebuilds the plain-look frame from the
+# random-look one (TARGET=canonical) with a lane-pose head (LANE); TD3 with a new train-split
+# map and look at every reset, evaluated during training on large_loop. Resumes as
+# `make encoded` does; into outputs/general/seed$(SEED). The report's other rows:
+# TARGET=frame LANE=0 (encoded_general), LANE=0 (canonical); NORM=grey_world and
+# ACT='$${env.randomize_actuation}' are the two levers its notes found to hurt.
 GENERAL ?= outputs/general/seed$(SEED)
 GENERAL_MAPS := [large_loop,train:1,train:2,train:3,train:4,train:5,train:6,train:7,train:8,train:9]
-NORM ?= grey_world
-ACT ?= $${env.randomize_actuation}
+TARGET ?= canonical
+LANE ?= 0.1
+NORM ?= none
+ACT ?=
 general: install
 	$(DUCK) collect collect.out_dir=$(GENERAL)/frames seed=$(SEED) collect.total_frames=10000 \
 	    collect.shard_size=2000 'collect.maps=$(GENERAL_MAPS)' env.kwargs.randomize.enabled=true \
-	    collect.reset_every_segment=true
+	    collect.reset_every_segment=true $(if $(filter canonical,$(TARGET)),collect.canonical=true)
 	test -f $(GENERAL)/autoencoder/probe.json || $(DUCK) pretrain seed=$(SEED) \
-	    pretrain.data_dir=$(GENERAL)/frames pretrain.input_norm=$(NORM) \
-	    hydra.run.dir=$(GENERAL)/autoencoder
+	    pretrain.data_dir=$(GENERAL)/frames pretrain.target=$(TARGET) pretrain.lane_head_weight=$(LANE) \
+	    pretrain.input_norm=$(NORM) hydra.run.dir=$(GENERAL)/autoencoder
 	$(DUCK) train +recipe=encoded seed=$(SEED) train.resume=true hydra.run.dir=$(GENERAL)/td3 \
 	    obs.checkpoint=$(GENERAL)/autoencoder/checkpoints/best.pt 'env.kwargs.map={split:train}' \
 	    env.kwargs.randomize.enabled=true $(if $(ACT),'env.kwargs.actuation=$(ACT)') \
 	    '+eval.env_kwargs.map=large_loop'
 
-# Three seeds of `make general`, three of its ablation, and the held-out suite over them with
-# the appearance knobs one at a time, 2 episodes per condition (an encoded episode renders
-# every frame).
-GENERAL_SEEDS ?= 0 1 2
-GENERAL_RUNS = $(call commas,$(foreach s,$(GENERAL_SEEDS),outputs/$(1)/seed$(s)/td3))
+# Seeds of `make general` and of its two ablations, then the held-out suite over them with the
+# appearance knobs one at a time, 2 episodes per condition (an encoded episode renders every
+# frame: about 10 min per run here).
+GENERAL_SEEDS ?= 0 1
+ABLATION_SEEDS ?= 0 1 2
+GENERAL_RUNS = $(call commas,$(foreach s,$(2),outputs/$(1)/seed$(s)/td3))
 heldout_general: install
-	for s in $(GENERAL_SEEDS); do $(MAKE) --no-print-directory general SEED=$$s || exit 1; \
-	    $(MAKE) --no-print-directory general SEED=$$s NORM=none ACT= \
-	    GENERAL=outputs/encoded_general/seed$$s || exit 1; done
+	for s in $(ABLATION_SEEDS); do $(MAKE) --no-print-directory general SEED=$$s \
+	    GENERAL=outputs/encoded_general/seed$$s TARGET=frame LANE=0 || exit 1; done
+	for s in $(GENERAL_SEEDS); do \
+	    $(MAKE) --no-print-directory general SEED=$$s GENERAL=outputs/canonical/seed$$s LANE=0 || exit 1; \
+	    $(MAKE) --no-print-directory general SEED=$$s GENERAL=outputs/canonical_lane/seed$$s || exit 1; done
 	$(DUCK) evaluate suite=heldout suites.heldout.episodes=2 suites.heldout.appearance_knobs=true \
-	    out=docs/results/heldout_general \
-	    'runs={encoded_general:[$(call GENERAL_RUNS,encoded_general)],general:[$(call GENERAL_RUNS,general)]}'
+	    out=docs/results/heldout_general 'runs={encoded_general:[$(call GENERAL_RUNS,encoded_general,$(ABLATION_SEEDS))],canonical:[$(call GENERAL_RUNS,canonical,$(GENERAL_SEEDS))],canonical_lane:[$(call GENERAL_RUNS,canonical_lane,$(GENERAL_SEEDS))]}'
 
 # Seeds of `make agent`: the time to a first clean lap across seeds (docs/results/agents).
 SEEDS ?= 0 1 2 3 4
