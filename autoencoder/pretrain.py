@@ -49,6 +49,13 @@ def lane_loss(pred: torch.Tensor | None, targets: torch.Tensor | None,
     return err.sum() if reduction == "sum" else err.mean()
 
 
+def _target(model: ConvAutoencoder, x: torch.Tensor, targets: torch.Tensor | None,
+            channels_last: bool) -> torch.Tensor:
+    """What the reconstruction of input x is compared with: uint8 `targets` where given (the
+    canonical look), else x; after the model's input normalisation either way."""
+    return model.target(x if targets is None else to_input(targets, channels_last))
+
+
 def train_step(model: ConvAutoencoder, optimizer: torch.optim.Optimizer, frames: torch.Tensor,
                bf16: bool = False, channels_last: bool = False, lane: tuple | None = None,
                lane_weight: float = 0.0, targets: torch.Tensor | None = None) -> float:
@@ -63,7 +70,7 @@ def train_step(model: ConvAutoencoder, optimizer: torch.optim.Optimizer, frames:
     x = to_input(frames, channels_last)
     with _autocast(x.device, bf16):
         recon, pred = model.reconstruct(x)
-    loss = F.mse_loss(recon.float(), model.target(x if targets is None else to_input(targets, channels_last)))
+    loss = F.mse_loss(recon.float(), _target(model, x, targets, channels_last))
     total = loss
     if lane_weight > 0 and lane is not None:
         total = loss + lane_weight * lane_loss(pred, *lane)
@@ -84,11 +91,10 @@ def evaluate(model: ConvAutoencoder, frames: torch.Tensor, batch_size: int, devi
     total = 0.0
     for start in range(0, len(frames), batch_size):
         x = to_input(frames[start:start + batch_size].to(device), channels_last)
-        if targets is not None:
-            x_target = to_input(targets[start:start + batch_size].to(device), channels_last)
+        batch_targets = None if targets is None else targets[start:start + batch_size].to(device)
         with _autocast(device, bf16):
             recon = model(x)
-        total += float(F.mse_loss(recon.float(), model.target(x if targets is None else x_target),
+        total += float(F.mse_loss(recon.float(), _target(model, x, batch_targets, channels_last),
                                   reduction="sum"))
     model.train(was_training)
     return total / (len(frames) * int(np.prod(frames.shape[1:])))

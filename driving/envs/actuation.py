@@ -42,11 +42,13 @@ class ActuationParams:
     """Per-episode trim, drawn in [lo, hi] at each reset (replaces trim)."""
 
 
-_RANGES = (("delay_s_range", "delay_s", 0.0), ("gain_range", "gain", 1.0), ("trim_range", "trim", 0.0))
+_RANGES = (("delay_s_range", "delay_s"), ("gain_range", "gain"), ("trim_range", "trim"))
+"""Each ranged knob and the fixed field it replaces, in the order they are drawn."""
 
 
-def _checked_range(params: ActuationParams, name: str, fixed: str, default: float):
+def _checked_range(params: ActuationParams, name: str, fixed: str):
     value = getattr(params, name)
+    default = getattr(ActuationParams(), fixed)
     if value is None:
         return None
     try:
@@ -71,8 +73,8 @@ class Actuator:
             value = getattr(params, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"env.actuation.{name}: must be a finite number >= 0, got {value}")
-        self.ranges = {name: r for name, fixed, default in _RANGES
-                       if (r := _checked_range(params, name, fixed, default)) is not None}
+        self.ranges = {name: r for name, fixed in _RANGES
+                       if (r := _checked_range(params, name, fixed)) is not None}
         self.base = params
         self.step_seconds = step_seconds
         if params.delay_s > 0 and round(params.delay_s / step_seconds) == 0:
@@ -94,8 +96,8 @@ class Actuator:
         if self.ranges:
             if rng is None:
                 raise ValueError("Actuator.reset: env.actuation has *_range fields; pass the env's RNG")
-            drawn = {name.removesuffix("_range"): float(rng.uniform(*self.ranges[name]))
-                     for name, _, _ in _RANGES if name in self.ranges}
+            drawn = {fixed: float(rng.uniform(*self.ranges[name]))
+                     for name, fixed in _RANGES if name in self.ranges}
             self._use(replace(self.base, **drawn))
         self._queue = deque([(0.0, 0.0)] * self.delay)
 
